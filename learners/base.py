@@ -175,7 +175,8 @@ class Learner(abc.ABC):
                next_infos: dict[str, dict]) -> None:
         """Store one tick of joint experience (``reward``/``terminated``/``truncated`` may be
         the env's per-agent dicts or plain values). ``truncated`` needs no storage: an
-        episode not terminated is bootstrapped at its end."""
+        episode not terminated is bootstrapped at its end, unless the config's
+        ``bootstrap_truncation`` is False, which stores a truncation as a termination."""
         agents = self.spec.agents
         ran = np.array([int(next_infos[a]["cur_mac"]) for a in agents], np.int64)
         sent = np.array([int(actions[a]) for a in agents], np.int64)
@@ -190,7 +191,8 @@ class Learner(abc.ABC):
             done=np.array([bool(next_infos[a]["mac_done"]) for a in agents]),
             next_mask=np.concatenate([action_mask(next_infos[a], n)
                                       for a, n in zip(agents, self.spec.n_actions)]),
-            terminated=bool(_first(terminated)))
+            terminated=bool(_first(terminated))
+            or (not self.cfg.bootstrap_truncation and bool(_first(truncated))))
 
     def end_episode(self) -> None:
         """Close the current episode in the replay (call once after its last ``record``)."""

@@ -66,6 +66,12 @@ class Config:
     target_update_every: int = 5000
     #: gradient-norm clip (0 = off).
     grad_clip: float = 0.0
+    #: how the horizon (truncation) is learnt: True = a time limit, the last tick
+    #: bootstraps from the last observation; False = the end of a finite-horizon task,
+    #: the last tick's target is its reward alone (as after termination). False suits
+    #: gamma = 1 tasks whose observations do not show the time (Warehouse): bootstrapping
+    #: there values the horizon as if the -1 per tick went on for ever.
+    bootstrap_truncation: bool = True
 
     # --- exploration and hysteresis (linear over ``eps_decay_episodes`` episodes)
     eps_start: float = 1.0

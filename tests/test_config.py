@@ -19,11 +19,13 @@ def test_defaults_are_valid_and_round_trip_through_yaml(tmp_path):
     assert Config.from_yaml(path).mlp_sizes == (64, 64)
 
 
-@pytest.mark.parametrize("name", ["boxpushing_dec", "boxpushing_cen", "boxpushing_primitive",
-                                  "capturetarget_dec", "warehouse_dec", "warehouse_cen",
-                                  "quick"])
+def test_preset_names_list_the_shipped_presets():
+    assert {"boxpushing_dec", "boxpushing_cen", "boxpushing_primitive", "capturetarget_dec",
+            "warehouse_dec", "warehouse_cen", "quick"} <= set(preset_names())
+
+
+@pytest.mark.parametrize("name", preset_names())
 def test_presets_load(name):
-    assert name in preset_names()
     cfg = Config.from_yaml(name)
     assert cfg.algo in ALGOS
 
@@ -42,6 +44,7 @@ def test_presets_hold_the_authors_settings():
         (6e-4, 1.0, 16, 0, 6000)
     assert (wh.mlp_sizes, wh.rnn_hidden, wh.episodes) == ((64, 64), 128, 40000)
     assert Config.from_yaml("warehouse_dec").rnn_hidden == 64  # half the centralized size
+    assert not wh.bootstrap_truncation  # the horizon ends the gamma-1 task
 
 
 def test_env_kwargs_and_action_kind():

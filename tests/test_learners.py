@@ -186,6 +186,29 @@ def test_truncation_holds_a_running_macro_action_in_the_bootstrap():
     assert a["allowed_next"][0, 0].all()                    # a finished: chooses freely
 
 
+@pytest.mark.parametrize("algo", ["dec-hddrqn", "cen-ddrqn"])
+def test_truncation_as_the_task_end_does_not_bootstrap(algo):
+    """``bootstrap_truncation=False`` (finite-horizon tasks, gamma 1): the horizon's last
+    tick is stored like a termination, so only its target loses the bootstrap."""
+    boots = {}
+    for flag in (True, False):
+        learner = make_learner(cfg(algo=algo, bootstrap_truncation=flag), SPEC)
+        for t in range(3):
+            learner.record(obs_at(t), {a: ACT[t][i] for i, a in enumerate(SPEC.agents)},
+                           REW[t], obs_at(t + 1), False, t == 2, infos_at(t))
+        learner.end_episode()
+        tb = whole_episode(learner)
+        sq = learner.squeeze_agents(tb) if algo == "dec-hddrqn" else learner.squeeze_joint(tb)
+        boot, valid = sq["boot"], sq["valid"]
+        rows = boot[:, 0] if algo == "dec-hddrqn" else boot[0:1]
+        oks = valid[:, 0] if algo == "dec-hddrqn" else valid[0:1]
+        boots[flag] = [r[m].tolist() for r, m in zip(rows, oks)]
+    assert boots[True] and all(r and r[-1] == 1.0 for r in boots[True])
+    for with_boot, without in zip(boots[True], boots[False]):
+        assert without[-1] == 0.0                  # the horizon's tick: reward alone
+        assert without[:-1] == with_boot[:-1]      # earlier macro-actions unchanged
+
+
 # ------------------------------------------------------------ conditional argmax
 def test_vectorised_conditional_argmax_equals_brute_force():
     rng = np.random.default_rng(0)

@@ -9,6 +9,9 @@ horizon: 150
 algo: cen-ddrqn
 episodes: 40000
 gamma: 1.0
+# the 150-tick horizon ends the task (gamma 1, no clock in the observations): no
+# bootstrap there; bootstrapping it made abstract Cen-DDRQN collapse after ~1400 episodes.
+bootstrap_truncation: false
 lr: 0.0006
 batch_size: 16
 trace_len: 0
