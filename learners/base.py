@@ -128,7 +128,7 @@ class Learner(abc.ABC):
 
     Subclasses build their networks in ``_build()`` (called with the torch RNG seeded
     from ``cfg.seed``) and implement ``reset_episode``, ``act``, ``train_step``,
-    ``sync_target`` and ``_nets_state``/``_load_nets_state``.
+    ``sync_target``, ``_nets_state``/``_load_nets_state`` and ``_load_weights``.
     """
 
     algo: str = ""
@@ -225,13 +225,30 @@ class Learner(abc.ABC):
                 "replay": self.replay.state_dict(), "updates": self.updates}
 
     def load_state_dict(self, d: dict) -> None:
-        if d.get("algo") != self.algo:
-            raise ValueError(f"state of algo {d.get('algo')!r} cannot load into a "
-                             f"{self.algo!r} learner")
+        self._check_algo(d)
         self._load_nets_state(d["nets"])
         _set_rng_state(self.rng, d["rng"])
         self.replay.load_state_dict(d["replay"])
         self.updates = int(d["updates"])
+
+    def load_weights(self, d: dict) -> None:
+        """Start from the network weights of a saved :meth:`state_dict` ``d``: the online
+        and target networks only (not the optimiser, replay, RNG or counters)."""
+        self._check_algo(d)
+        try:
+            self._load_weights(d["nets"])
+        except RuntimeError as exc:  # torch: missing keys / size mismatch
+            raise ValueError(f"the saved {self.algo} networks do not fit this learner's "
+                             f"(network sizes or env dimensions differ): {exc}") from None
+
+    def _check_algo(self, d: dict) -> None:
+        if d.get("algo") != self.algo:
+            raise ValueError(f"state of algo {d.get('algo')!r} cannot load into a "
+                             f"{self.algo!r} learner")
+
+    @abc.abstractmethod
+    def _load_weights(self, nets: dict) -> None:
+        """Load the online and target networks from ``state_dict()["nets"]``."""
 
     # ----------------------------------------------------------------- helpers
     def _optimise(self, loss: torch.Tensor, optimiser: torch.optim.Optimizer) -> None:

@@ -185,8 +185,11 @@ class CenDDRQN(Learner):
         return {"net": self.net.state_dict(), "target": self.target_net.state_dict(),
                 "optimiser": self.optimiser.state_dict(), "hidden": save_hidden(self.hidden)}
 
-    def _load_nets_state(self, d: dict) -> None:
+    def _load_weights(self, d: dict) -> None:
         self.net.load_state_dict(d["net"])
         self.target_net.load_state_dict(d["target"])
+
+    def _load_nets_state(self, d: dict) -> None:
+        self._load_weights(d)
         self.optimiser.load_state_dict(d["optimiser"])
         self.hidden = load_hidden(d["hidden"])

@@ -98,6 +98,11 @@ class Config:
     device: str = "cpu"
     #: backend of the final greedy video (``final.mp4``); None = the training backend.
     video_backend: str | None = None
+    #: start from the network weights (online and target; not the optimiser, replay or
+    #: counters) of another run: its directory (newest checkpoint) or a checkpoint file.
+    #: Same domain and algorithm, same network sizes; the backend and env options may
+    #: differ (e.g. abstract-trained weights continued in physics). None = fresh weights.
+    init_from: str | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -113,6 +118,8 @@ class Config:
         _choice("device", self.device, DEVICES)
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
+        if self.init_from is not None and not self.init_from.strip():
+            raise ValueError("init_from='' must be a run directory or checkpoint file, or null")
         if not self.env:
             raise ValueError("env='' must name an environment, e.g. 'BoxPushing-v0'")
         for name in ("episodes", "batch_size", "replay_capacity", "train_every",

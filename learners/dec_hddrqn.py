@@ -153,9 +153,12 @@ class DecHDDRQN(Learner):
                 "optimiser": self.optimiser.state_dict(),
                 "hidden": [save_hidden(h) for h in self.hidden]}
 
-    def _load_nets_state(self, d: dict) -> None:
+    def _load_weights(self, d: dict) -> None:
         self.nets.load_state_dict(d["nets"])
         self.targets.load_state_dict(d["targets"])
+
+    def _load_nets_state(self, d: dict) -> None:
+        self._load_weights(d)
         self.optimiser.load_state_dict(d["optimiser"])
         self.hidden = [load_hidden(h) for h in d["hidden"]]
 

@@ -122,6 +122,29 @@ class TrainResult:
     video: Path | None = None
 
 
+def init_weights(learner: Any, cfg: Config) -> Path:
+    """Load the network weights named by ``cfg.init_from`` (a run directory: its newest
+    checkpoint; or a checkpoint file) into ``learner``; returns the checkpoint used.
+    The source run must be of the same domain (``env``) and algorithm."""
+    src = Path(cfg.init_from)
+    if not src.exists():
+        raise ValueError(f"init_from={cfg.init_from!r} does not exist (a run directory or "
+                         "a checkpoint file)")
+    path = ckpt.latest_checkpoint(src) if src.is_dir() else src
+    state = ckpt.load(path)
+    src_cfg = Config.from_dict(state["config"])
+    for name in ("env", "algo"):
+        if getattr(src_cfg, name) != getattr(cfg, name):
+            raise ValueError(f"init_from={cfg.init_from!r} was trained with {name}="
+                             f"{getattr(src_cfg, name)!r}; this run has {name}="
+                             f"{getattr(cfg, name)!r}")
+    try:
+        learner.load_weights(state["learner"])
+    except ValueError as exc:
+        raise ValueError(f"init_from={cfg.init_from!r}: {exc}") from None
+    return path
+
+
 class Trainer:
     """Train ``cfg`` into ``run_dir`` (fresh) — or continue it with :meth:`resume`.
 
@@ -166,6 +189,8 @@ class Trainer:
         self.env = make_env(cfg)
         self.eval_env = make_env(cfg)
         self.learner = self._factory(cfg, self.env)
+        if cfg.init_from is not None and not _resuming:
+            init_weights(self.learner, cfg)
         self.episode = 0  # training episodes completed
         self.ticks = 0
         self.updates = 0

@@ -278,3 +278,44 @@ def test_domain_without_primitive_actions_names_the_problem(tmp_path):
     cfg = TINY.replace(env="WarehouseToolDelivery-v0", grid_size=None, algo="dec-hdrqn")
     with pytest.raises(ValueError, match="actions"):
         Trainer(cfg, tmp_path / "r", progress=False)
+
+
+# ------------------------------------------------------------------ init_from
+@pytest.mark.parametrize("algo", ["dec-hddrqn", "cen-ddrqn"])
+def test_init_from_starts_from_the_source_weights_on_another_backend(tmp_path, algo):
+    """Abstract-trained weights continue in physics: the new run's networks start equal
+    to the source's newest checkpoint; optimiser, replay and counters start fresh."""
+    src_cfg = TINY.replace(algo=algo, episodes=10, checkpoint_every=10)
+    Trainer(src_cfg, tmp_path / "src", progress=False, tensorboard=False).train(
+        plot=False, video=False)
+    src = ckpt.load(ckpt.latest_checkpoint(tmp_path / "src"))["learner"]
+    cfg = src_cfg.replace(backend="mujoco", init_from=str(tmp_path / "src"))
+    trainer = Trainer(cfg, tmp_path / "dst", progress=False, tensorboard=False)
+    got = trainer.learner.state_dict()
+    weights = [k for k in learner_tensors(src["nets"]) if "optimiser" not in k
+               and "hidden" not in k]
+    assert weights
+    a, b = learner_tensors(src["nets"]), learner_tensors(got["nets"])
+    for k in weights:
+        assert np.array_equal(a[k], b[k]), k
+    fresh = Trainer(src_cfg.replace(backend="mujoco"), tmp_path / "fresh", progress=False,
+                    tensorboard=False).learner.state_dict()
+    assert not all(np.array_equal(a[k], learner_tensors(fresh["nets"])[k]) for k in weights)
+    assert got["updates"] == 0 and trainer.episode == 0
+    assert int(got["replay"]["length"].sum()) == 0
+
+
+def test_init_from_bad_sources_name_the_field(tmp_path):
+    Trainer(TINY.replace(episodes=10), tmp_path / "src", progress=False,
+            tensorboard=False).train(plot=False, video=False)
+    with pytest.raises(ValueError, match="init_from=.*does not exist"):
+        Trainer(TINY.replace(init_from=str(tmp_path / "nope")), tmp_path / "a",
+                progress=False, tensorboard=False)
+    with pytest.raises(ValueError, match="init_from=.*algo='dec-hddrqn'"):
+        Trainer(TINY.replace(algo="cen-ddrqn", init_from=str(tmp_path / "src")),
+                tmp_path / "b", progress=False, tensorboard=False)
+    with pytest.raises(ValueError, match="init_from=.*do not fit"):
+        Trainer(TINY.replace(rnn_hidden=8, init_from=str(tmp_path / "src")), tmp_path / "c",
+                progress=False, tensorboard=False)
+    with pytest.raises(ValueError, match="init_from=''"):
+        TINY.replace(init_from=" ")
