@@ -4,9 +4,18 @@
 (episode after episode, seeds 0, 1, ...; the policy's own time is not counted), then
 runs the same ticks again untimed while a control hook records what the physics used in
 every control period (the ``inputs``: actuator commands, and for the Warehouse also
-mocap poses and weld switches), and replays those records from the same start states
-with one ``mujoco.mj_step(model, data, nstep=k)`` per control period: the same simulated
-time without controllers, env or checks. Times are CPU seconds of this process
+mocap poses, weld switches and weld poses), and replays those records from the same
+start states with the physics of one control period per record,
+:meth:`Simulation.advance <macmujoco.sim.Simulation.advance>` (``mj_step2``,
+``mj_step(model, data, nstep=k - 1)``, ``mj_step1``: ``k`` physics steps, sensors
+computed in the last call only, as the env does): the same simulated time without
+controllers, env or checks. The
+split matters for inputs that enter the position stage: the env writes them after the
+``mj_step1`` that ends a control period, so they take effect from the period's second
+physics step (its first finishes with the contacts and constraints of the poses
+before); one plain ``mj_step(nstep=k)`` would apply mocap poses and weld switches one
+physics step early and end in a different state. Actuator commands act in
+``mj_step2`` either way. Times are CPU seconds of this process
 (``time.process_time``: per core, robust to other load on a shared machine) with the
 wall time alongside, each the best of ``repeats`` runs (env and replay interleaved).
 The domain modules (``box_pushing_speed``, ``capture_target_speed``,
@@ -34,7 +43,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from eval.bench.report import header
@@ -84,11 +92,11 @@ class Recorder:
 def replay(sim: Any, episodes: Sequence[tuple[Any, Sequence]],
            inputs: Sequence[str] = CTRL) -> tuple[float, np.ndarray]:
     """Raw physics of recorded ``(start state, rows)`` episodes (rows as a
-    :class:`Recorder` writes them): per row the inputs are set and one
-    ``mj_step(model, data, nstep=substeps)`` runs. Returns the CPU seconds of the
-    stepping (not of the ``set_state`` calls) and the final ``qpos``."""
-    m, d, k = sim.model, sim.data, sim.substeps
-    step = mujoco.mj_step
+    :class:`Recorder` writes them): per row the inputs are set and ``sim.advance()``
+    runs one control period of physics (``mj_step2``, ``mj_step(nstep=substeps - 1)``,
+    ``mj_step1``; see the module docstring). Returns the CPU seconds of the stepping
+    (not of the ``set_state`` calls) and the final ``qpos``."""
+    d, advance = sim.data, sim.advance
     total = 0.0
     for start, rows in episodes:
         sim.set_state(start)
@@ -98,13 +106,13 @@ def replay(sim: Any, episodes: Sequence[tuple[Any, Sequence]],
             t0 = time.process_time()
             for row in rows:
                 target[:] = row
-                step(m, d, k)
+                advance()
         else:
             t0 = time.process_time()
             for row in rows:
                 for target, value in zip(targets, row):
                     target[:] = value
-                step(m, d, k)
+                advance()
         total += time.process_time() - t0
     return total, d.qpos.copy()
 

@@ -4,9 +4,10 @@ Default (no ``--env``): the simulation core, in one process on one core, with tw
 TurtleBots patrolling an arena under :class:`~macmujoco.controllers.mobile.GoToPose`:
 
 ``mj_steps_per_s``, ``real_time_factor``
-    raw physics: the recorded wheel commands of the controller run replayed with one
-    ``mujoco.mj_step(model, data, nstep=k)`` per control period (same trajectory,
-    no controllers, no checks);
+    raw physics: the recorded wheel commands of the controller run replayed with
+    ``k`` physics steps per control period (``mj_step2``, ``mj_step(nstep=k - 1)``,
+    ``mj_step1``: :func:`eval.bench.env_speed.replay`; same trajectory, no
+    controllers, no checks);
 ``overhead_ratio``
     wall time of the full loop (``Simulation.run_tick`` with both controllers,
     instability checks, controller restarts at tick boundaries) divided by the raw
@@ -136,7 +137,7 @@ def measure_core(seconds: float = 30.0, repeats: int = 15) -> dict[str, Any]:
             patrol.after_tick()
         sim.control_hooks.clear()
 
-        # raw: the same commands, one mj_step(nstep=k) per control period
+        # raw: the same commands, k physics steps per control period
         raw, qpos = replay(sim, [(initial, recorder.rows)])
         raw_times.append(raw)
         identical &= bool(np.allclose(qpos, final, atol=1e-6))

@@ -151,13 +151,38 @@ def _bench_model() -> mjcf.RootElement:
     return model
 
 
+#: friction-to-normal impedance ratio of the room (MuJoCo ``impratio``). The tool
+#: table's 10 (macmujoco.sim.tool_table) makes the Newton solver take ~25% more
+#: iterations (``mj_step`` ~20% slower here); the grasps do not need it: over the scripted
+#: policy's episodes the tool's drift in the grip frame while both pads hold it was
+#: median 2.2 / max 5.8 mm at 10, 3.0 / 5.8 mm at 3, with the same returns and durations.
+IMPRATIO = 3.0
+#: the Fetch's geoms that only ever touch the floor, and the bodies that carry them
+FETCH_FLOOR_GEOMS = ("l_wheel", "r_wheel", "caster_front", "caster_back")
+FETCH_BASE_BODIES = ("base_link", "l_wheel_link", "r_wheel_link")
+
+
+def _park_for_good(root: mjcf.RootElement) -> None:
+    """The Fetch never drives here: its parking brake (a weld) holds the base the whole
+    episode, so its wheels and casters stand on the floor for nothing but cost (4 of the
+    ~25 contacts of a physics step, ~8% of ``mj_step``). Take them out of collision and
+    give the base and wheel links gravity compensation, so the weld, which held the
+    base against the arm's reactions anyway, does not also carry the base's weight (no
+    sag: the arm's reach and the table stay where they were)."""
+    for g in FETCH_FLOOR_GEOMS:
+        geom = root.find("geom", f"{FETCH_PREFIX}/{g}")
+        geom.contype, geom.conaffinity = 0, 0
+    for b in FETCH_BASE_BODIES:
+        root.find("body", f"{FETCH_PREFIX}/{b}").gravcomp = 1.0
+
+
 def build_scene() -> WorldBuilder:
     """Compose the room, the station, the TurtleBots, the workbench and the human."""
     builder = WorldBuilder(size=ROOM, name="warehouse", wall_height=0.4)
     root = builder.root
-    # friction grasps need elliptic cones with a high impedance ratio (see tool_table)
+    # friction grasps need elliptic cones with a raised impedance ratio (see tool_table)
     root.option.cone = "elliptic"
-    root.option.impratio = 10.0
+    root.option.impratio = IMPRATIO
     wall_mat = root.asset.find("material", "wall")
     h, t = 0.4, 0.05
     for name, (ya, yb) in (("partition_south", (0.0, DOOR[0])), ("partition_north", (DOOR[1], ROOM[1]))):
@@ -170,6 +195,7 @@ def build_scene() -> WorldBuilder:
         root.worldbody.add("geom", name=f"mark{k}", type="cylinder", pos=[x, y, 0.001],
                            size=[0.05, 0.001], rgba=[0.85, 0.2, 0.2, 1], **vis)
     builder.add_robot(FETCH_PREFIX, FETCH_POSE, kind="fetch")
+    _park_for_good(root)
     builder.add_object("table", table_model("table"),
                        (FETCH_POSE[0], FETCH_POSE[1], FETCH_POSE[2] + 0.5 * math.pi), free=False)
     lay = layout()

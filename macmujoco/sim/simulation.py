@@ -17,7 +17,13 @@ the last update, with the new commands), ``mj_step(model, data, nstep=k-1)``, th
 ``mj_step1`` (positions, velocities, contacts and sensors of the new state). So at every
 control update the derived data (``xpos``, contacts, ``sensordata``) describe the
 current ``qpos``/``qvel`` exactly, the cost is exactly ``k`` physics steps, and there is
-no Python per physics step. After ``set_state`` the same invariant is restored by
+no Python per physics step. Sensors are read only at control updates and feed nothing
+back into the dynamics, so when every sensor is a position or velocity one (no
+acceleration-stage sensor, no delay, history, interval or noise), they are switched off
+(``mjDSBL_SENSOR``) for the ``mj_step2`` and the ``k - 1`` steps in between and computed
+by the ``mj_step1``: the state is bitwise the same, the ``sensordata`` at every control
+update too, and the rangefinders' ray casts run once per control period instead of
+every physics step (:meth:`Simulation.advance`). After ``set_state`` the same invariant is restored by
 ``mj_forward``, which is why save/restore is bitwise exact even for controllers that
 read sensors and contacts. After every such call MuJoCo's warning counters and
 the finiteness of ``qacc`` are checked; any problem raises
@@ -119,6 +125,9 @@ class Simulation:
             self.index.id("geom", n) for n in ("wall_south", "wall_north", "wall_west", "wall_east")
             if self.index.has("geom", n))
         self.rng = np.random.default_rng(0)
+        self._opt = model.opt
+        #: whether the physics steps between control updates skip the sensors (module doc)
+        self._skip_sensors = _sensors_skippable(model)
         self._state_size = mujoco.mj_stateSize(model, STATE_SPEC)
         mujoco.mj_forward(model, self.data)
         self._initial = self.get_state()
@@ -178,6 +187,29 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
 
     # --------------------------------------------------------------- stepping
+    def advance(self) -> None:
+        """The physics of one control period, without checks or hooks: ``mj_step2``
+        (finishing the step begun at the last update, with the current commands),
+        ``mj_step(nstep=substeps - 1)``, ``mj_step1``; sensors only in the last call
+        when that is exact (see the module docstring)."""
+        m, d, k = self.model, self.data, self.substeps - 1
+        if not self._skip_sensors:
+            mujoco.mj_step2(m, d)
+            if k:
+                mujoco.mj_step(m, d, k)
+            mujoco.mj_step1(m, d)
+            return
+        opt = self._opt
+        flags = opt.disableflags
+        opt.disableflags = flags | _DSBL_SENSOR
+        try:
+            mujoco.mj_step2(m, d)
+            if k:
+                mujoco.mj_step(m, d, k)
+        finally:
+            opt.disableflags = flags
+        mujoco.mj_step1(m, d)
+
     def reset(self, seed: int | None = None) -> np.random.Generator:
         """Return to the initial state (bitwise) and tick 0; reseed :attr:`rng`.
 
@@ -199,12 +231,8 @@ class Simulation:
 
     def step_control(self) -> None:
         """Advance the physics by one control period (``substeps`` mj_steps) and check it."""
-        m, d = self.model, self.data
-        t0 = d.time
-        mujoco.mj_step2(m, d)
-        if self.substeps > 1:
-            mujoco.mj_step(m, d, self.substeps - 1)
-        mujoco.mj_step1(m, d)
+        t0 = self.data.time
+        self.advance()
         if self._warn.tobytes() != self._no_warn or not math.isfinite(self._qacc.dot(self._qacc)):
             self._raise_instability(t0)
         for hook in self.control_hooks:
@@ -218,18 +246,15 @@ class Simulation:
         controller still running checks its termination once more on the final state,
         so one that finished exactly at the tick boundary reports it in this tick.
         """
-        m, d, k = self.model, self.data, self.substeps - 1
+        d = self.data
         warn, no_warn, qacc, hooks = self._warn, self._no_warn, self._qacc, self.control_hooks
-        step, step1, step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+        advance = self.advance
         for _ in range(self.controls_per_tick):
             for c in controllers:
                 if not c.done:
                     c.update(self)
             t0 = d.time
-            step2(m, d)
-            if k:
-                step(m, d, k)
-            step1(m, d)
+            advance()
             # cheapest checks of tiny arrays: bytes compare, one dot product
             # (a NaN/Inf anywhere in qacc makes the dot non-finite)
             if warn.tobytes() != no_warn or not math.isfinite(qacc.dot(qacc)):
@@ -279,6 +304,21 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
         for r in self.robots.values():
             r._bind()
+
+
+_DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+def _sensors_skippable(model: mujoco.MjModel) -> bool:
+    """Whether computing the sensors only in the ``mj_step1`` of a control update is
+    exact: the model has sensors, all of position or velocity stage, none delayed,
+    sampled at an interval, noisy or computed by a plugin."""
+    if model.nsensor == 0:
+        return False
+    return not (np.any(model.sensor_needstage >= int(mujoco.mjtStage.mjSTAGE_ACC))
+                or np.any(model.sensor_history) or np.any(model.sensor_delay)
+                or np.any(model.sensor_interval) or np.any(model.sensor_noise)
+                or np.any(model.sensor_plugin >= 0))
 
 
 def check_clocks(physics_timestep: float, control_period: float,
