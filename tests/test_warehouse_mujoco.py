@@ -332,3 +332,27 @@ def test_render_draws_the_progress_bar():
     assert (corner == 255).all(axis=2).sum() > 50
     e.close()
 
+
+
+def test_the_fetch_base_is_bolted_down_and_grasps_ignore_visual_parts(env):
+    from macmujoco.controllers.arm import GraspObject
+    from macmujoco.envs.warehouse_scene import FETCH_POSE
+
+    env.reset(seed=0)
+    f = env.fetch
+    assert f.fixed and f.parked and f.brake < 0
+    assert f.pose() == pytest.approx(FETCH_POSE) and f.speed() == 0.0
+    with pytest.raises(ValueError, match="fixed base"):
+        f.set_pose(1.0, 1.0, 0.0)
+    with pytest.raises(ValueError, match="fixed base"):
+        f.unpark()
+    # the wrench's jaws are visual only: tilted, they may dip below the table top, but
+    # the grasp depth comes from the bar that rests on it
+    m = env.sim.model
+    wrench = GraspObject(env.sim, "tool2")
+    assert len(wrench.solid) == 1 and len(wrench.geoms) == 4
+    assert all(m.geom_contype[g] == 0 for g in set(wrench.geoms.tolist()) - set(wrench.solid.tolist()))
+    env.sim.set_free_pose("tool2", 0.5, 2.6, 0.0, z=0.7)  # in the air, level
+    d = env.sim.data
+    bar = int(wrench.solid[0])
+    assert wrench.bottom() == pytest.approx(d.geom_xpos[bar, 2] - m.geom_size[bar, 2])

@@ -114,6 +114,9 @@ class GraspObject:
         self.geoms = np.array([g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in bodies])
         self.mask = np.zeros(m.ngeom, bool)
         self.mask[self.geoms] = True
+        #: the geoms that collide (visual-only ones may hang into the support surface)
+        self.solid = np.array([g for g in self.geoms.tolist()
+                               if m.geom_contype[g] or m.geom_conaffinity[g]], dtype=int)
         self.site = idx.id("site", f"{prefix}/grasp") if idx.has("site", f"{prefix}/grasp") else -1
         self.sim = sim
 
@@ -145,10 +148,11 @@ class GraspObject:
         return float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:]))
 
     def bottom(self) -> float:
-        """Lowest z (m) of the object's geoms (their bounding boxes)."""
+        """Lowest z (m) of the object's colliding geoms (their bounding boxes): what
+        rests on the support surface (a tilted tool's visual-only parts may dip into it)."""
         m, d = self.sim.model, self.sim.data
         low = math.inf
-        for g in self.geoms.tolist():
+        for g in (self.solid if self.solid.size else self.geoms).tolist():
             center, half = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
             mat = d.geom_xmat[g].reshape(3, 3)
             z = d.geom_xpos[g, 2] + mat[2] @ center - np.abs(mat[2]) @ half

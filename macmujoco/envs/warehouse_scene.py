@@ -153,27 +153,26 @@ def _bench_model() -> mjcf.RootElement:
 
 #: friction-to-normal impedance ratio of the room (MuJoCo ``impratio``). The tool
 #: table's 10 (macmujoco.sim.tool_table) makes the Newton solver take ~25% more
-#: iterations (``mj_step`` ~20% slower here); the grasps do not need it: over the scripted
-#: policy's episodes the tool's drift in the grip frame while both pads hold it was
-#: median 2.2 / max 5.8 mm at 10, 3.0 / 5.8 mm at 3, with the same returns and durations.
+#: iterations (``mj_step`` ~15% slower here); the grasps do not need it: over the first
+#: three scripted episodes (seeds 0-2) the tool's drift in the grip frame while both pads
+#: hold it was median 2.3 / max 5.3 mm at 10 and 2.5 / 5.0 mm at 3, with the same returns.
 IMPRATIO = 3.0
-#: the Fetch's geoms that only ever touch the floor, and the bodies that carry them
+#: the Fetch's geoms that only ever touch the floor (its wheels and casters)
 FETCH_FLOOR_GEOMS = ("l_wheel", "r_wheel", "caster_front", "caster_back")
-FETCH_BASE_BODIES = ("base_link", "l_wheel_link", "r_wheel_link")
 
 
-def _park_for_good(root: mjcf.RootElement) -> None:
-    """The Fetch never drives here: its parking brake (a weld) holds the base the whole
-    episode, so its wheels and casters stand on the floor for nothing but cost (4 of the
-    ~25 contacts of a physics step, ~8% of ``mj_step``). Take them out of collision and
-    give the base and wheel links gravity compensation, so the weld, which held the
-    base against the arm's reactions anyway, does not also carry the base's weight (no
-    sag: the arm's reach and the table stay where they were)."""
+def _add_fixed_fetch(builder: WorldBuilder) -> None:
+    """The Fetch never drives here: its base is bolted to the world at
+    :data:`FETCH_POSE` (no free joint, no parking-brake weld) and its wheels and casters
+    are out of collision. A parked free base cost 6 degrees of freedom, the weld's 6
+    constraint rows and 4 floor contacts in every physics step: ~20% of ``mj_step``
+    (``python -m eval.bench.sim --env WarehouseToolDelivery-v0``)."""
+    builder.add_robot(FETCH_PREFIX, FETCH_POSE, kind="fetch", free=False)
+    root = builder.root
+    root.find("equality", f"{FETCH_PREFIX}/parking_brake").remove()
     for g in FETCH_FLOOR_GEOMS:
         geom = root.find("geom", f"{FETCH_PREFIX}/{g}")
         geom.contype, geom.conaffinity = 0, 0
-    for b in FETCH_BASE_BODIES:
-        root.find("body", f"{FETCH_PREFIX}/{b}").gravcomp = 1.0
 
 
 def build_scene() -> WorldBuilder:
@@ -194,8 +193,7 @@ def build_scene() -> WorldBuilder:
     for k, (x, y) in enumerate(marks):
         root.worldbody.add("geom", name=f"mark{k}", type="cylinder", pos=[x, y, 0.001],
                            size=[0.05, 0.001], rgba=[0.85, 0.2, 0.2, 1], **vis)
-    builder.add_robot(FETCH_PREFIX, FETCH_POSE, kind="fetch")
-    _park_for_good(root)
+    _add_fixed_fetch(builder)
     builder.add_object("table", table_model("table"),
                        (FETCH_POSE[0], FETCH_POSE[1], FETCH_POSE[2] + 0.5 * math.pi), free=False)
     lay = layout()

@@ -151,15 +151,17 @@ class WorldBuilder:
         return root
 
     # ---------------------------------------------------------------- entities
-    def add_robot(self, prefix: str, pose: tuple[float, float, float], kind: str = "turtlebot"
-                  ) -> mjcf.Element:
+    def add_robot(self, prefix: str, pose: tuple[float, float, float], kind: str = "turtlebot",
+                  *, free: bool = True) -> mjcf.Element:
         """Attach a robot of ``kind`` under ``prefix`` (e.g. ``"tb0"``) at pose (x, y, yaw).
 
-        Returns the attachment frame (a PyMJCF body carrying the free joint).
+        Returns the attachment frame (a PyMJCF body carrying the free joint; with
+        ``free=False`` the base is bolted to the world there, for robots that never
+        drive: fewer degrees of freedom, cheaper physics).
         """
         if kind not in ROBOT_ASSETS:
             raise KeyError(f"unknown robot kind {kind!r}; valid kinds: {sorted(ROBOT_ASSETS)}")
-        return self._attach(prefix, load_model(ROBOT_ASSETS[kind], prefix), pose, kind)
+        return self._attach(prefix, load_model(ROBOT_ASSETS[kind], prefix), pose, kind, free=free)
 
     def add_object(self, prefix: str, model: mjcf.RootElement | str,
                    pose: tuple[float, float, float], *, free: bool = True) -> mjcf.Element:

@@ -70,6 +70,8 @@ class Fetch(RobotHandle):
     :meth:`stop` (wheels only: the arm keeps holding its last target), :meth:`hold`.
     Base: parked by default (a weld "parking brake" holds it; :meth:`park`,
     :meth:`unpark`, :attr:`parked`); :meth:`set_pose` moves it and the brake's anchor.
+    A Fetch attached with ``free=False`` (:attr:`fixed`, e.g. the Warehouse's) has its
+    base bolted to the world instead and no brake: always parked, never driving.
     IK and trajectories: :attr:`chain` (an :class:`ArmChain` on a scratch ``MjData``).
     """
 
@@ -130,7 +132,7 @@ class Fetch(RobotHandle):
         self.max_wheel_speed = float(m.actuator_ctrlrange[self.wheel_act[0], 1])
         self.grip_site = self.chain.site_id
         self.brake = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"{p}/parking_brake")
-        if self.brake < 0:
+        if self.brake < 0 and not self.fixed:
             raise KeyError(f"the Fetch {p!r} has no parking_brake weld (assets/robots/fetch.xml)")
         self._base_body = idx.id("body", f"{p}/base_link")
         self.camera = idx.id("camera", f"{p}/head_camera")
@@ -149,7 +151,7 @@ class Fetch(RobotHandle):
         self._ctrl = d.ctrl
         self._qpos_all = d.qpos
         self._qvel_all = d.qvel
-        if hasattr(self, "brake"):  # after a state restore (not during __init__)
+        if getattr(self, "brake", -1) >= 0:  # after a state restore (not during __init__)
             self._follow_restored_pose()
 
     def _follow_restored_pose(self) -> None:
@@ -280,7 +282,8 @@ class Fetch(RobotHandle):
     # ------------------------------------------------------------------ base
     def set_pose(self, x: float, y: float, yaw: float) -> None:
         """Place the robot on the floor at (x m, y m) facing ``yaw`` rad at rest; the
-        parking brake then holds it there. Call ``sim.forward()`` afterwards."""
+        parking brake then holds it there. Call ``sim.forward()`` afterwards. Raises a
+        ValueError for a fixed base."""
         super().set_pose(x, y, yaw)
         self._anchor_brake(float(x), float(y), float(yaw))
 
@@ -295,18 +298,22 @@ class Fetch(RobotHandle):
 
     @property
     def parked(self) -> bool:
-        """Whether the parking brake holds the base."""
-        return bool(self.sim.data.eq_active[self.brake])
+        """Whether the parking brake holds the base (always, for a fixed base)."""
+        return self.fixed or bool(self.sim.data.eq_active[self.brake])
 
     def park(self) -> None:
         """Engage the parking brake where the base stands now (and brake the wheels)."""
-        x, y, yaw = self.pose()
-        self._anchor_brake(x, y, yaw)
-        self.sim.data.eq_active[self.brake] = 1
+        if not self.fixed:
+            x, y, yaw = self.pose()
+            self._anchor_brake(x, y, yaw)
+            self.sim.data.eq_active[self.brake] = 1
         self.stop()
 
     def unpark(self) -> None:
-        """Release the parking brake so that the wheels can drive the base."""
+        """Release the parking brake so that the wheels can drive the base (a
+        ValueError for a fixed base)."""
+        if self.fixed:
+            raise ValueError(f"the Fetch {self.prefix!r} has a fixed base: it cannot drive")
         self.sim.data.eq_active[self.brake] = 0
 
     def set_arm_pose(self, q: np.ndarray) -> None:

@@ -11,6 +11,7 @@ import math
 from typing import TYPE_CHECKING
 
 import mujoco
+import numpy as np
 
 from macmujoco.sim.geometry import quat_from_yaw, tilt_from_quat, wrap_angle, yaw_from_quat
 
@@ -21,7 +22,10 @@ if TYPE_CHECKING:
 class RobotHandle:
     """Base class of robot handles: pose of the free joint and contact queries.
 
-    ``prefix`` is the robot's name prefix without the slash (``"tb0"``).
+    ``prefix`` is the robot's name prefix without the slash (``"tb0"``). A robot attached
+    without a free joint (``WorldBuilder.add_robot(..., free=False)``) has a fixed base
+    (:attr:`fixed`): its pose is that of the attachment frame, its velocity zero, and
+    :meth:`set_pose` raises a ValueError.
     """
 
     kind = "robot"
@@ -32,15 +36,26 @@ class RobotHandle:
         m, idx = sim.model, sim.index
         frame = idx.id("body", f"{prefix}/")
         jnt = int(m.body_jntadr[frame])
-        if jnt < 0 or m.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
-            raise ValueError(f"robot {prefix!r} has no free joint on its attachment frame")
-        self.qpos_adr = int(m.jnt_qposadr[jnt])
-        self.qvel_adr = int(m.jnt_dofadr[jnt])
+        #: whether the base is bolted to the world (no free joint, see the class doc)
+        self.fixed = jnt < 0 and int(m.body_weldid[frame]) == 0
+        if self.fixed:
+            self.qpos_adr = self.qvel_adr = -1
+            self._fixed_qpos = np.concatenate([m.body_pos[frame], m.body_quat[frame]])
+        elif jnt < 0 or m.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ValueError(f"robot {prefix!r} has neither a free joint on its attachment "
+                             "frame nor a base fixed to the world")
+        else:
+            self.qpos_adr = int(m.jnt_qposadr[jnt])
+            self.qvel_adr = int(m.jnt_dofadr[jnt])
         self.body_ids = [b for b in range(m.nbody) if _root_chain(m, b, frame)]
         self.geom_ids = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in self.body_ids)
         self._bind()
 
     def _bind(self) -> None:
+        if self.fixed:
+            self._qpos = self._fixed_qpos
+            self._qvel = np.zeros(6)
+            return
         d = self.sim.data
         a = self.qpos_adr
         self._qpos = d.qpos[a:a + 7]
@@ -79,7 +94,10 @@ class RobotHandle:
         """Place the robot on the floor at (x, y) facing ``yaw`` at rest.
 
         Call ``sim.forward()`` afterwards (``Simulation.set_robot_pose`` does both).
+        Raises a ValueError for a robot with a fixed base.
         """
+        if self.fixed:
+            raise ValueError(f"robot {self.prefix!r} has a fixed base: it cannot be moved")
         w, qx, qy, qz = quat_from_yaw(float(yaw))
         self._qpos[:] = (float(x), float(y), 0.0, w, qx, qy, qz)
         self._qvel[:] = 0.0
