@@ -193,6 +193,14 @@ def test_unknown_algorithm_is_refused_by_the_parser(capsys):
     assert "qmix" in capsys.readouterr().err
 
 
+def test_train_init_from_a_saved_run(trained, tmp_path):
+    run = tmp_path / "warm"
+    assert main(["train", "--algo", "dec-hddrqn", *TINY_FLAGS, "--lr", "2e-3",
+                 "--init-from", str(trained), "--episodes", "10", "--out", str(run),
+                 "--quiet", "--no-video", "--no-plot"]) == 0
+    assert yaml.safe_load((run / "config.yaml").read_text())["init_from"] == str(trained)
+
+
 def test_resume_refuses_config_changes(trained, capsys):
     assert main(["train", "--resume", str(trained), "--lr", "0.1"]) == 2
     assert "lr" in capsys.readouterr().err

@@ -448,6 +448,10 @@ def test_learning_benchmark_backend_presets_and_hold(tmp_path):
           "--episodes", "10", "--target=-1e9", "--set", "batch_size=2", "--json", str(out)])
     rep = json.loads(out.read_text())
     assert "speed" not in rep and rep["learning"]["backend"] == "abstract"
+    # --init-from reaches the learner of every run (a missing source is named)
+    with pytest.raises(ValueError, match="init_from='.*nope_s0' does not exist"):
+        main(["--learning-only", "--grid", "4", "--algos", "cen-ddrqn", "--seeds", "1",
+              "--episodes", "10", "--init-from", str(tmp_path / "nope_s{seed}")])
     run = rep["learning"]["cen-ddrqn"]["runs"][0]
     assert run["reached"] and run["episodes"] == 10 and run["seed"] == 0
     # --runs-dir: full Trainer runs (same trajectory as run_until), figures from metrics

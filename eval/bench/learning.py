@@ -29,6 +29,9 @@ Sections of the JSON report:
   wall-clock seconds then share the machine); ``--learning-only`` skips the speed parts;
   ``--runs-dir DIR`` trains every run for all ``--episodes`` as a full run directory
   (:func:`train_figure`) and reads the same figures from its metrics.
+  ``--init-from PATTERN`` starts every run from another run's network weights (config
+  ``init_from``; ``PATTERN`` may hold ``{algo}`` and ``{seed}``, e.g. abstract-trained
+  runs continued in physics).
 
 :func:`run_until` (a minimal training loop with early stopping) is also what
 ``tests/test_learners.py`` uses to check that the learners really learn Box Pushing 4x4.
@@ -51,7 +54,7 @@ from learners.base import EnvSpec, Learner, make_learner
 from learners.cen_ddrqn import conditional_argmax, joint_table
 from learners.config import Config
 from learners.rollout import EVAL_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
-from learners.train import schedule
+from learners.train import init_weights, schedule
 
 #: the paper's code on this machine, one core (issue 5): ms per update.
 REFERENCE_MS = {"cen": 270.0, "dec": 18.0}
@@ -117,6 +120,8 @@ def run_until(cfg: Config, *, target: float, max_episodes: int | None = None,
     env = macmujoco.make(cfg.env, **cfg.env_kwargs())
     eval_env = macmujoco.make(cfg.env, **cfg.env_kwargs())
     learner = make_learner(cfg, EnvSpec.from_env(env))
+    if cfg.init_from is not None:
+        init_weights(learner, cfg)
     agent0 = env.possible_agents[0]
     max_episodes = cfg.episodes if max_episodes is None else max_episodes
     ticks = updates = 0
@@ -346,6 +351,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--target", type=float, default=0.95, help="fraction of the optimum")
     p.add_argument("--algos", default="dec-hddrqn,cen-ddrqn,dec-hdrqn",
                    help=f"comma-separated, from {sorted(PRESETS)}")
+    p.add_argument("--init-from", metavar="PATTERN",
+                   help="start each run from this run directory's weights; {algo} and "
+                        "{seed} are filled in (e.g. runs/abs/{algo}_s{seed})")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="config override for every learning run, after "
                         f"{LEARNING_SETTINGS} (repeatable; e.g. --set trace_len=4)")
@@ -411,7 +419,7 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                            "episodes": args.episodes, "max_seconds": args.max_seconds,
                            "hold": args.hold,
                            "runs_dir": None if args.runs_dir is None else str(args.runs_dir),
-                           "from_runs": args.from_runs,
+                           "from_runs": args.from_runs, "init_from": args.init_from,
                            "overrides": ([*LEARNING_SETTINGS, *args.set]
                                          if args.backend == "abstract" else list(args.set))}
     bases = {a: learning_config(a, args.backend, args.grid, list(args.set)) for a in algos}
@@ -419,9 +427,15 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
     tasks = [(a, seed) for a in algos for seed in range(args.seeds)]
     results: dict[tuple[str, int], dict[str, Any]] = {}
 
+    def config(algo: str, seed: int) -> Config:
+        cfg = bases[algo].replace(seed=seed)
+        if args.init_from:
+            cfg = cfg.replace(init_from=args.init_from.format(algo=algo, seed=seed))
+        return cfg
+
     def submit(run: Any) -> None:
         for a, seed in tasks:
-            results[(a, seed)] = run(bases[a].replace(seed=seed), args.target, args.episodes,
+            results[(a, seed)] = run(config(a, seed), args.target, args.episodes,
                                      args.max_seconds, optima[a], args.hold, args.runs_dir,
                                      args.from_runs)
 
@@ -439,6 +453,9 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                 _print_run(key[0], results[key])
     for algo in algos:
         runs = [results[(algo, seed)] for seed in range(args.seeds)]
+        if args.init_from:
+            for seed, r in enumerate(runs):
+                r["init_from"] = args.init_from.format(algo=algo, seed=seed)
         reached = [r for r in runs if r["reached"]]
         preset = PRESETS[algo] if args.backend == "abstract" else MUJOCO_PRESETS[algo]
         out[algo] = {"preset": preset, "config": bases[algo].to_dict(),
