@@ -461,8 +461,8 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
         out[algo] = {"preset": preset, "config": bases[algo].to_dict(),
                      "optimal": optima[algo], "runs": runs,
                      "reached": len(reached),
-                     "median_episodes": _median([r["episodes"] for r in reached], len(runs)),
-                     "median_seconds": _median([r["seconds"] for r in reached], len(runs))}
+                     "median_episodes": median_of_reached([r["episodes"] for r in reached], len(runs)),
+                     "median_seconds": median_of_reached([r["seconds"] for r in reached], len(runs))}
     return out
 
 
@@ -476,7 +476,7 @@ def _print_run(algo: str, r: dict[str, Any]) -> None:
     print(line, flush=True)
 
 
-def _median(values: list[float], n: int) -> float | None:
+def median_of_reached(values: list[float], n: int) -> float | None:
     """Median over ``n`` runs where the missing ones (not reached) count as +inf."""
     v = sorted(values) + [float("inf")] * (n - len(values))
     m = float(np.median(v)) if v else None

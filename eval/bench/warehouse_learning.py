@@ -2,13 +2,15 @@
 
     python -m eval.bench.warehouse_learning --runs-dir runs/wh --json out/wh_learning.json
     python -m eval.bench.warehouse_learning --runs-dir runs/wh --from-runs --json PATH
+    python -m eval.bench.warehouse_learning --runs-dir runs/wh --runs mujoco_cen-ddrqn --seeds 2
 
-Trains (or with ``--from-runs`` reads) these run directories under ``--runs-dir``:
+Trains (or with ``--from-runs`` reads) these run directories under ``--runs-dir``, for
+the seeds ``0 .. --seeds - 1`` (``NAME_sSEED``):
 
-* ``mujoco_cen-ddrqn_s0``: Cen-DDRQN (conditional) on the MuJoCo Warehouse, preset
+* ``mujoco_cen-ddrqn``: Cen-DDRQN (conditional) on the MuJoCo Warehouse, preset
   ``warehouse_mujoco_cen`` (1200 episodes);
-* ``mujoco_dec-hddrqn_s0``: Dec-HDDRQN on the MuJoCo Warehouse, ``warehouse_mujoco_dec``;
-* ``abstract_cen-ddrqn_s0``: Cen-DDRQN on the abstract Warehouse, ``warehouse_cen`` with
+* ``mujoco_dec-hddrqn``: Dec-HDDRQN on the MuJoCo Warehouse, ``warehouse_mujoco_dec``;
+* ``abstract_cen-ddrqn``: Cen-DDRQN on the abstract Warehouse, ``warehouse_cen`` with
   ``ABSTRACT_SETTINGS`` (2000 episodes, epsilon over 1500).
 
 and reports, per run, the figures of :func:`eval.bench.learning.run_figure` against the
@@ -36,7 +38,7 @@ from typing import Any
 
 import torch
 
-from eval.bench.learning import run_figure, train_figure
+from eval.bench.learning import median_of_reached, run_figure, train_figure
 from eval.evaluate import evaluate_run
 from eval.optimal import optimal_for_config
 from learners.config import Config
@@ -69,10 +71,11 @@ def _eval(run_dir: Path, episodes: int, **kw: Any) -> dict[str, Any]:
 
 
 def bench_run(name: str, run_dir: Path, *, target: float, eval_episodes: int,
-              from_runs: bool) -> dict[str, Any]:
+              from_runs: bool, seed: int = 0) -> dict[str, Any]:
     """Train (unless ``from_runs``: then its own ``config.yaml`` is reported) and evaluate
     one run of :data:`RUNS`."""
-    cfg = Config.from_yaml(run_dir / "config.yaml") if from_runs else run_config(name)
+    cfg = (Config.from_yaml(run_dir / "config.yaml") if from_runs
+           else run_config(name, seed))
     optimal = optimal_for_config(cfg)
     if optimal is None:  # pragma: no cover - the Warehouse has a scripted policy
         raise ValueError(f"{cfg.env} has no scripted policy")
@@ -98,6 +101,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--from-runs", action="store_true",
                    help="train nothing: read and evaluate the run directories there")
     p.add_argument("--runs", default=",".join(RUNS), help=f"comma-separated, from {list(RUNS)}")
+    p.add_argument("--seeds", type=int, default=1, help="seeds per run (0 .. N-1)")
     p.add_argument("--target", type=float, default=0.9, help="fraction of the scripted return")
     p.add_argument("--eval-episodes", type=int, default=20, help="greedy episodes per evaluation")
     p.add_argument("--json", type=Path, help="write the report here")
@@ -106,8 +110,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     bad = [n for n in names if n not in RUNS]
     if bad:
         p.error(f"unknown --runs {bad}; choose from {list(RUNS)}")
-    if args.eval_episodes < 1:
-        p.error(f"--eval-episodes must be >= 1, got {args.eval_episodes}")
+    for flag in ("eval_episodes", "seeds"):
+        if getattr(args, flag) < 1:
+            p.error(f"--{flag.replace('_', '-')} must be >= 1, got {getattr(args, flag)}")
     if not 0.0 < args.target <= 1.0:
         p.error(f"--target must be in (0, 1], got {args.target}")
     torch.set_num_threads(1)
@@ -120,17 +125,30 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                               "env": ENV, "target": args.target, "scripted_return": scripted,
                               "runs": {}}
     for name in names:
-        r = bench_run(name, args.runs_dir / f"{name}_s0", target=args.target,
-                      eval_episodes=args.eval_episodes, from_runs=args.from_runs)
-        report["runs"][name] = r
-        print(f"{name}: reached={r['reached']} episodes={r['episodes']} "
-              f"seconds={r['seconds']:.0f} best={r['best_eval']:.1f}/{r['scripted_return']:.1f}; "
-              + "; ".join(f"{k} {v['mean_return']:.1f}" for k, v in r.items()
-                          if k.startswith("eval_")), flush=True)
+        seeds = []
+        for seed in range(args.seeds):
+            r = bench_run(name, args.runs_dir / f"{name}_s{seed}", target=args.target,
+                          eval_episodes=args.eval_episodes, from_runs=args.from_runs,
+                          seed=seed)
+            r["seed"] = seed
+            seeds.append(r)
+            _print(name, r)
+        reached = [r for r in seeds if r["reached"]]
+        report["runs"][name] = {
+            "seeds": seeds, "reached": len(reached),
+            "median_episodes": median_of_reached([r["episodes"] for r in reached], len(seeds)),
+            "median_seconds": median_of_reached([r["seconds"] for r in reached], len(seeds))}
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2))
     return report
+
+
+def _print(name: str, r: dict[str, Any]) -> None:
+    print(f"{name} seed {r['seed']}: reached={r['reached']} episodes={r['episodes']} "
+          f"seconds={r['seconds']:.0f} best={r['best_eval']:.1f}/{r['scripted_return']:.1f}; "
+          + "; ".join(f"{k} {v['mean_return']:.1f}" for k, v in r.items()
+                      if k.startswith("eval_")), flush=True)
 
 
 if __name__ == "__main__":

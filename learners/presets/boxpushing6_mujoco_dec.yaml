@@ -10,7 +10,15 @@
 # (335-527 s each); epsilon over 2000 (1148 episodes) or 20000 (seeds 0, 1: 1060, 1339
 # episodes) did not help either. The training episodes held 0-1 big-box pushes in 3000
 # episodes (random joint policy: 1 in 300 physics episodes), so Dec never sees the
-# joint push it would have to learn: an exploration problem, open.
+# joint push it would have to learn: an exploration problem, open. Epsilon over 10000
+# episodes (5000 trained, 1299 s): 3 big-box pushes in 5000 training episodes, best 14.1
+# (docs/results/learning_mujoco6_dec_eps10000.json). Measured cause: with random
+# macro-actions both robots stand ready below the big box in 0.17 decision ticks per
+# physics episode against 0.87 on the abstract grid (macro-action durations vary in
+# physics, 4-9 ticks, so arrivals rarely coincide); when both do push together the box
+# moves in 28 of 33 cases. The abstract-trained weights (init_from) score the physics
+# optimum unchanged (3/3 seeds, transfer_boxpushing6_dec_abstract_to_mujoco.json), but
+# training them on in physics at epsilon 0.1 loses it (held 7%-100% of evaluations).
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
