@@ -9,7 +9,7 @@ Per policy (``random``, ``optimal``) at ``--grid-size`` (default 10), in one pro
     the same per second of wall time;
 ``<policy>_raw_ticks_per_s``, ``<policy>_ratio_to_raw``
     the recorded wheel commands of that run replayed open loop from the same start
-    states with one ``mujoco.mj_step(model, data, nstep=k)`` per control period (same
+    states with the physics of one control period (``Simulation.advance``) per update (same
     simulated time, no controllers, no env; :mod:`eval.bench.env_speed`) and the env's
     CPU time divided by the replay's (goal: <= 1.3).
 
