@@ -47,7 +47,7 @@ from macmujoco.controllers.kinematics import (
     rotation_error,
 )
 from macmujoco.sim.fetch import Fetch, top_down_quat
-from macmujoco.sim.geometry import wrap_angle
+from macmujoco.sim.geometry import vec_norm, wrap_angle
 from macmujoco.status import Status
 
 if TYPE_CHECKING:
@@ -145,7 +145,7 @@ class GraspObject:
     def speed(self) -> tuple[float, float]:
         """(linear m/s, angular rad/s) speed of the object."""
         v = self.sim.data.qvel[self.qvel_adr:self.qvel_adr + 6]
-        return float(np.linalg.norm(v[:3])), float(np.linalg.norm(v[3:]))
+        return vec_norm(v[:3]), vec_norm(v[3:])
 
     def bottom(self) -> float:
         """Lowest z (m) of the object's colliding geoms (their bounding boxes): what
@@ -316,10 +316,10 @@ class ArmController(Controller):
     def frame_error(self, pos: np.ndarray, quat: np.ndarray | None) -> tuple[float, float]:
         """(m, rad) between the measured grasp frame and ``pos`` / ``quat``."""
         p, mat = self.robot.grip_pose()
-        e_pos = float(np.linalg.norm(p - pos))
+        e_pos = vec_norm(p - pos)
         if quat is None:
             return e_pos, 0.0
-        return e_pos, float(np.linalg.norm(rotation_error(quat, quat_from_matrix(mat))))
+        return e_pos, vec_norm(rotation_error(quat, quat_from_matrix(mat)))
 
     def grasp_offset(self, obj: GraspObject) -> np.ndarray:
         """Position (m) of ``obj``'s origin in the grasp frame now."""
@@ -331,7 +331,7 @@ class ArmController(Controller):
 
         Pad contacts between box faces flicker from one control period to the next, so
         a held object is tracked by where it sits in the hand rather than by contacts."""
-        return float(np.linalg.norm(self.grasp_offset(obj) - offset))
+        return vec_norm(self.grasp_offset(obj) - offset)
 
     def arm_speed(self) -> float:
         return float(np.max(np.abs(self.robot.arm_qd())))
@@ -546,7 +546,7 @@ class Place(ArmController):
         the grasp frame and the fingers are closed on something (neither open nor
         shut). Geometry rather than contacts: pad contacts on flat faces can flicker."""
         p, _ = self.robot.grip_pose()
-        near = float(np.linalg.norm(self.obj.grasp_point() - p)) < 0.04
+        near = vec_norm(self.obj.grasp_point() - p) < 0.04
         return near and 0.004 < self.robot.gripper_width() < OPEN_WIDTH - 0.01
 
     def _begin(self, sim: Simulation) -> None:
@@ -577,7 +577,7 @@ class Place(ArmController):
             self._fail = f"carry: {why}"
             return
         self.release_pos = release_for(yaw)
-        if float(np.linalg.norm(self.release_pos - guess)) > 1e-6:  # heading flipped by pi
+        if vec_norm(self.release_pos - guess) > 1e-6:  # heading flipped by pi
             traj, yaw, why = self.plan_arc(sim, self.release_pos, yaw, descend=self.approach_height)
             if traj is None:
                 self._fail = f"carry: {why}"

@@ -17,12 +17,15 @@ Units: metres, radians, seconds.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
+from macmujoco.sim.geometry import vec_norm
 
 
 def as_vector(value: object, n: int, name: str) -> np.ndarray:
@@ -33,7 +36,7 @@ def as_vector(value: object, n: int, name: str) -> np.ndarray:
         raise ValueError(f"{name}={value!r} must be {n} finite numbers") from None
     if arr.shape != (n,):
         raise ValueError(f"{name}={value!r} must have shape ({n},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name}={value!r} must be finite (no NaN or inf)")
     return arr
 
@@ -41,7 +44,7 @@ def as_vector(value: object, n: int, name: str) -> np.ndarray:
 def as_quat(value: object, name: str = "quat") -> np.ndarray:
     """A unit quaternion (w, x, y, z) from ``value`` (normalised); ValueError if invalid."""
     q = as_vector(value, 4, name)
-    norm = float(np.linalg.norm(q))
+    norm = vec_norm(q)
     if norm < 1e-9:
         raise ValueError(f"{name}={value!r} is not a rotation (zero norm)")
     return q / norm
@@ -56,15 +59,27 @@ def quat_from_matrix(mat: np.ndarray) -> np.ndarray:
 
 def rotation_error(target_quat: np.ndarray, current_quat: np.ndarray) -> np.ndarray:
     """World-frame rotation vector (axis * angle, rad) taking ``current`` to ``target``."""
-    neg = np.empty(4)
+    err = np.empty(3)
+    _rotation_error(err, target_quat, current_quat, np.empty(4), np.empty(4))
+    return err
+
+
+def _rotation_error(out: np.ndarray, target_quat: np.ndarray, current_quat: np.ndarray,
+                    neg: np.ndarray, dq: np.ndarray) -> None:
+    """:func:`rotation_error` into ``out`` (3,) with the work quaternions ``neg`` and
+    ``dq`` (4,), allocating nothing (the IK loop's hot path)."""
     mujoco.mju_negQuat(neg, current_quat)
-    dq = np.empty(4)
     mujoco.mju_mulQuat(dq, target_quat, neg)
     if dq[0] < 0.0:  # shortest way round
-        dq = -dq
-    err = np.empty(3)
-    mujoco.mju_quat2Vel(err, dq, 1.0)
-    return err
+        np.negative(dq, out=dq)
+    mujoco.mju_quat2Vel(out, dq, 1.0)
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` (ascending ints) as the equivalent slice when they are consecutive."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
 
 
 @dataclass(frozen=True)
@@ -127,6 +142,19 @@ class ArmChain:
         self._scratch = mujoco.MjData(model)
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
+        # solve()'s work arrays: the stacked Jacobian and error (position rows, then the
+        # weighted rotation rows), the site's quaternion and the quaternion algebra. The
+        # Jacobian is column-major like the ``jacp[:, dof]`` / ``np.vstack`` it replaces:
+        # the same memory layout takes the same BLAS path, so the same rounding.
+        self._jac = {3: np.zeros((3, n), order="F"), 6: np.zeros((6, n), order="F")}
+        self._err = {3: np.zeros(3), 6: np.zeros(6)}
+        self._quat = np.zeros((4, 4))
+        self._rot_err = np.zeros(3)
+        self._damping_eye: dict[tuple[int, float], np.ndarray] = {}
+        # the chain's joints as slices where their addresses are consecutive (views
+        # instead of fancy-index copies: the same numbers, less overhead)
+        self._qpos_index = _as_slice(self.qpos_adr)
+        self._dof_index = _as_slice(self.dof_adr)
 
     # ------------------------------------------------------------ kinematics
     def _set(self, qpos_full: np.ndarray, q: np.ndarray) -> mujoco.MjData:
@@ -166,20 +194,33 @@ class ArmChain:
             target_quat = as_quat(target_quat, "target_quat")
         q = (np.array(qpos_full[self.qpos_adr], dtype=np.float64) if q_init is None
              else as_vector(q_init, self.n, "q_init").copy())
-        q = np.clip(q, self.lower, self.upper)
-        jacp, jacr, dof = self._jacp, self._jacr, self.dof_adr
+        lower, upper = self.lower, self.upper
+        q = np.minimum(np.maximum(q, lower), upper)  # np.clip's values, without its wrapper
+        jacp, jacr, dof, site = self._jacp, self._jacr, self._dof_index, self.site_id
         rows = 6 if use_rot else 3
-        eye_rows = np.eye(rows) * damping * damping
+        eye_rows = self._damping_eye.get((rows, damping))
+        if eye_rows is None:
+            eye_rows = self._damping_eye[rows, damping] = np.eye(rows) * damping * damping
+        jac, err = self._jac[rows], self._err[rows]
+        cur, neg, dquat = self._quat[0], self._quat[1], self._quat[2]
+        e_rot = self._rot_err
         best = (math.inf, q.copy(), math.inf, math.inf)
         pos_err = rot_err = math.inf
         it = 0
+        # the rest of the world stays at qpos_full: only the chain's joints change below
+        d = self._scratch
+        d.qpos[:] = qpos_full
+        qpos, adr = d.qpos, self._qpos_index
+        site_xpos, site_xmat = d.site_xpos[site], d.site_xmat[site]
         for it in range(1, max_iters + 1):  # noqa: B007 (the count is reported)
-            d = self._set(qpos_full, q)
-            e_pos = target_pos - d.site_xpos[self.site_id]
-            pos_err = float(np.linalg.norm(e_pos))
+            qpos[adr] = q
+            mujoco.mj_kinematics(m, d)
+            e_pos = target_pos - site_xpos
+            pos_err = vec_norm(e_pos)
             if use_rot:
-                e_rot = rotation_error(target_quat, quat_from_matrix(d.site_xmat[self.site_id]))
-                rot_err = float(np.linalg.norm(e_rot))
+                mujoco.mju_mat2Quat(cur, site_xmat)  # quat_from_matrix
+                _rotation_error(e_rot, target_quat, cur, neg, dquat)
+                rot_err = vec_norm(e_rot)
             else:
                 rot_err = 0.0
             score = pos_err + rot_weight * rot_err
@@ -188,22 +229,21 @@ class ArmChain:
             if pos_err <= pos_tol and rot_err <= rot_tol:
                 return IKResult(q.copy(), pos_err, rot_err, True, it)
             mujoco.mj_comPos(m, d)
-            mujoco.mj_jacSite(m, d, jacp, jacr, self.site_id)
+            mujoco.mj_jacSite(m, d, jacp, jacr, site)
+            jac[:3] = jacp[:, dof]
+            err[:3] = e_pos
             if use_rot:
-                jac = np.vstack((jacp[:, dof], rot_weight * jacr[:, dof]))
-                err = np.concatenate((e_pos, rot_weight * e_rot))
-            else:
-                jac = jacp[:, dof]
-                err = e_pos
+                np.multiply(jacr[:, dof], rot_weight, out=jac[3:])
+                np.multiply(e_rot, rot_weight, out=err[3:])
             # dq = J^T (J J^T + l^2 I)^-1 e  plus the null-space projection of a pull v
             # towards the rest posture (keeps the elbow sensible); both in one solve:
             # J+ e + (I - J+ J) v = v + J^T (J J^T + l^2 I)^-1 (e - J v)
             v = posture_gain * (self.rest - q)
             dq = v + jac.T @ np.linalg.solve(jac @ jac.T + eye_rows, err - jac @ v)
-            step = float(np.max(np.abs(dq)))
+            step = float(np.abs(dq).max())
             if step > max_step:
                 dq *= max_step / step
-            q = np.clip(q + dq, self.lower, self.upper)
+            q = np.minimum(np.maximum(q + dq, lower), upper)
         _, q_best, pos_err, rot_err = best
         return IKResult(q_best, pos_err, rot_err, pos_err <= pos_tol and rot_err <= rot_tol, it)
 
@@ -323,6 +363,12 @@ class PathTrajectory:
         tan[0] = (qs[1] - qs[0]) / seg[0]
         tan[-1] = (qs[-1] - qs[-2]) / seg[-1]
         self._tan = tan
+        # per segment k: the Hermite end tangents m0 = tan[k] * h, m1 = tan[k+1] * h and
+        # the knots as Python floats, computed once for _eval (same numbers)
+        self._m0 = tan[:-1] * seg[:, None]
+        self._m1 = tan[1:] * seg[:, None]
+        self._knot_list = self._knots.tolist()
+        self._seg_list = seg.tolist()
         qs_max = self._max_rate(8)
         self.timing = TimeScaling(qs_max, t0, vmax, amax, min_duration)
         self.t0, self.duration, self.t1 = self.timing.t0, self.timing.duration, self.timing.t1
@@ -342,12 +388,13 @@ class PathTrajectory:
     def _eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
         """``q`` and ``dq/ds`` at path fraction ``s`` in [0, 1]."""
         length = s * self._length
-        k = int(np.searchsorted(self._knots, length, side="right")) - 1
+        k = bisect.bisect_right(self._knot_list, length) - 1  # np.searchsorted(side="right")
         k = min(max(k, 0), self.segments - 1)
-        h = self._seg[k]
-        x = (length - self._knots[k]) / h
+        h = self._seg_list[k]
+        x = (length - self._knot_list[k]) / h
         p0, p1 = self.qs[k], self.qs[k + 1]
-        m0, m1 = self._tan[k] * h, self._tan[k + 1] * h
+        m0, m1 = self._m0[k], self._m1[k]
+        # the Hermite basis in Python floats (the same IEEE doubles as numpy scalars)
         x2, x3 = x * x, x * x * x
         q = ((2 * x3 - 3 * x2 + 1) * p0 + (x3 - 2 * x2 + x) * m0
              + (-2 * x3 + 3 * x2) * p1 + (x3 - x2) * m1)

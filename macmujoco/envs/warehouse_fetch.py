@@ -29,6 +29,7 @@ import numpy as np
 from macmujoco.controllers.arm import Grasp, GraspObject, PickPlace, Place, ReachPose
 from macmujoco.controllers.base import Controller, check_positive
 from macmujoco.sim.fetch import top_down_quat
+from macmujoco.sim.geometry import vec_norm
 from macmujoco.status import Status
 
 if TYPE_CHECKING:
@@ -175,7 +176,7 @@ class PassTool(Controller):
                 return Status.SUCCEEDED, f"{self.obj} in the basket"
         if self.phase == "carry":
             at = self.basket()
-            moved = at is None or float(np.linalg.norm(np.asarray(at) - self._aim)) > BASKET_MOVE_LIMIT
+            moved = at is None or vec_norm(np.asarray(at) - self._aim) > BASKET_MOVE_LIMIT
             if moved and getattr(c, "phase", "") == "carry":
                 self.phase = "back"
                 self._place(sim, self.home, 0.05)

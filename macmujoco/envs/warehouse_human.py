@@ -40,6 +40,7 @@ from macmujoco.envs.warehouse_scene import (
     SHOULDER,
     TOOL_PREFIXES,
 )
+from macmujoco.sim.geometry import vec_norm
 
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
@@ -161,7 +162,7 @@ class Human:
                                sim.control_period)
             # the weld is a stiff spring: let the tool catch up before letting it go
             v = d.cvel[self._grip_body[self.tool]]
-            if there and float(np.linalg.norm(v[3:])) < 0.05:
+            if there and vec_norm(v[3:]) < 0.05:
                 d.eq_active[self._weld[self.tool]] = 0
                 self.phase, self.tool, self.from_turtlebot = "return", -1, -1
         elif self.phase == "return":
@@ -173,7 +174,7 @@ class Human:
         """Move the mocap ``pos`` (in place) towards ``goal`` by at most ``speed * dt`` m;
         True when there."""
         delta = goal - pos
-        dist = float(np.linalg.norm(delta))
+        dist = vec_norm(delta)
         step = speed * dt
         if dist <= step:
             pos[:] = goal
@@ -215,7 +216,7 @@ class Human:
         d = self.sim.data
         hand = d.mocap_pos[self._hand_mocap]
         v = hand - self.shoulder
-        length = float(np.linalg.norm(v))
+        length = vec_norm(v)
         # the capsule spans z in [-0.5, 0] of its body: turn the body's z axis from the
         # hand towards the shoulder and put its origin 0.5 m from the hand
         z = -v / max(length, 1e-9)

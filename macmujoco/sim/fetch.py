@@ -217,21 +217,27 @@ class Fetch(RobotHandle):
         if n == 0:
             return 0.0, 0.0
         pairs = d.contact.geom[:n]
-        a, b = pairs[:, 0], pairs[:, 1]
+        # the few contacts that touch the geoms at all, then per pad in contact order
+        hits = np.flatnonzero(geom_mask[pairs[:, 0]] | geom_mask[pairs[:, 1]])
+        if not hits.size:
+            return 0.0, 0.0
         out = [0.0, 0.0]
-        for side in (0, 1):
-            pad = self._pad_mask[side]
-            hits = np.flatnonzero((pad[a] & geom_mask[b]) | (pad[b] & geom_mask[a]))
-            for i in hits.tolist():
-                mujoco.mj_contactForce(self.sim.model, d, i, self._force6)
-                out[side] += abs(float(self._force6[0]))
+        left, right = self._pad_mask
+        for i, (a, b) in zip(hits.tolist(), pairs[hits].tolist()):
+            on_a, on_b = geom_mask[a], geom_mask[b]
+            for side, pad in ((0, left), (1, right)):
+                if (pad[a] and on_b) or (pad[b] and on_a):
+                    mujoco.mj_contactForce(self.sim.model, d, i, self._force6)
+                    out[side] += abs(float(self._force6[0]))
         return out[0], out[1]
 
     # --------------------------------------------------------------- commands
     def command_arm(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
         """Send arm position targets ``q`` (rad) with velocity feed-forward ``qd`` (rad/s)."""
         c = (q if qd is None else q + self.arm_ff * qd) - self.arm_home
-        self._ctrl[self.arm_act] = np.clip(c, self.arm_ctrl_lo, self.arm_ctrl_hi)
+        # np.clip's values without its wrapper (c is a fresh array)
+        self._ctrl[self.arm_act] = np.minimum(np.maximum(c, self.arm_ctrl_lo, out=c),
+                                              self.arm_ctrl_hi, out=c)
 
     def set_gripper(self, width: float) -> None:
         """Command the pads' inner faces to ``width`` m apart (0 closes fully, which

@@ -1,8 +1,11 @@
-"""Planar pose helpers in pure Python floats (used on the control hot path)."""
+"""Planar pose helpers in pure Python floats and small vector helpers (used on the
+control hot path)."""
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 TWO_PI = 2.0 * math.pi
 
@@ -28,3 +31,9 @@ def tilt_from_quat(w: float, x: float, y: float, z: float) -> float:
     # z-component of the rotated z axis: 1 - 2(x^2 + y^2)
     c = 1.0 - 2.0 * (x * x + y * y)
     return math.acos(max(-1.0, min(1.0, c)))
+
+
+def vec_norm(v: np.ndarray) -> float:
+    """Euclidean length of a 1-D float64 array: ``np.linalg.norm``'s value bit for bit
+    (it computes ``sqrt(v . v)`` too), without its dispatch overhead."""
+    return math.sqrt(v.dot(v))
