@@ -356,3 +356,35 @@ def test_the_fetch_base_is_bolted_down_and_grasps_ignore_visual_parts(env):
     d = env.sim.data
     bar = int(wrench.solid[0])
     assert wrench.bottom() == pytest.approx(d.geom_xpos[bar, 2] - m.geom_size[bar, 2])
+
+
+#: a learned policy's episode (seed, then per tick the actions of turtlebot_0,
+#: turtlebot_1, fetch) in which TurtleBot 1 leaves the workshop (tick 63) just as the
+#: human's hand touches and welds tool 1 in its basket; before the hold rule this
+#: dragged the welded tool through the basket walls: mjWARN_BADQACC at tick 64.
+DRIVE_OFF_SEED = 495986400
+DRIVE_OFF_ACTIONS = (
+    "223223223223223223225225225225225225222222222222222210211211211201201201201201202202"
+    "212212215215215215215215224224224224224224222222222222222222222222222222222205205205"
+    "205205205205205205205215215")
+
+
+def test_turtlebot_waits_while_the_human_lifts_a_tool_out_of_its_basket():
+    env = macmujoco.make("WarehouseToolDelivery-v0")
+    env.reset(seed=DRIVE_OFF_SEED)
+    acts = [DRIVE_OFF_ACTIONS[k:k + 3] for k in range(0, len(DRIVE_OFF_ACTIONS), 3)]
+    held, received = [], []
+    tb = env.turtlebots[1]
+
+    def count(sim):
+        c = env._ctrl[1]
+        if isinstance(c, RouteDrive) and not c.done and env.human.lifting_from(1):
+            held.append(tb.pose()[:2])
+
+    env.sim.control_hooks.append(count)
+    for a in acts:                       # runs to the end without a physics blow-up
+        env.step({"turtlebot_0": int(a[0]), "turtlebot_1": int(a[1]), "fetch": int(a[2])})
+        received.append(env.human.received)
+    assert len(held) >= 2                # the hold really happened: it stood still
+    assert math.dist(held[0], held[-1]) < 0.03
+    assert received[-1] > received[62]   # and the tool was taken from TurtleBot 1

@@ -1,11 +1,11 @@
 # Cen-DDRQN (conditional) on the MuJoCo Warehouse (physics backend): warehouse_cen's settings with a
-# schedule that fits physics speed: 1200 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
+# schedule that fits physics speed: 1600 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
 env: WarehouseToolDelivery-v0
 backend: mujoco
 grid_size: null
 horizon: 150
 algo: cen-ddrqn
-episodes: 1200
+episodes: 1600
 gamma: 1.0
 # the 150-tick horizon ends the task (gamma 1, no clock in the observations): no
 # bootstrap there; bootstrapping it made abstract Cen-DDRQN collapse after ~1400 episodes.

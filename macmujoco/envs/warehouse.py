@@ -376,7 +376,8 @@ class WarehouseEnv(MacroEnv):
 
     def _new_turtlebot_controller(self, i: int, a: int) -> Controller:
         robot = self.turtlebots[i]
-        kw = {"teammate": self._teammate(i), "speed": self.turtlebot_speed}
+        kw = {"teammate": self._teammate(i), "speed": self.turtlebot_speed,
+              "hold": lambda: self.human.lifting_from(i)}
         if a == GET_TOOL:
             self._waited[i] = 0
             self._basket_count[i] = len(self.carried(i))

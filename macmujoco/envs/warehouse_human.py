@@ -21,7 +21,10 @@ The hand is a mocap body (:mod:`warehouse_scene`), moved every control period at
 4. ``release``: the weld is switched off, the tool drops the last centimetre onto the
    bench; the hand returns to rest.
 
-If the TurtleBot drives off before the touch, the hand gives up and returns.
+If the TurtleBot drives off before the touch, the hand gives up and returns; from the
+touch until the tool is lifted out of the basket the TurtleBot stands still (its
+RouteDrive holds while :meth:`Human.lifting_from` is true), as the welded tool would
+otherwise be dragged through the basket walls (a physics blow-up).
 Units: metres, seconds, ticks.
 """
 
@@ -101,6 +104,11 @@ class Human:
         self._place_forearm()
 
     # --------------------------------------------------------------- per tick
+    def lifting_from(self, i: int) -> bool:
+        """Whether the hand, holding a tool it has just taken from TurtleBot ``i``'s
+        basket, is still lifting it out (``lift`` phase): that robot must not drive off."""
+        return self.phase == "lift" and self.from_turtlebot == i
+
     def tick(self) -> bool:
         """End of a decision tick: the clock and the step rule; True once all tools
         have been received (the task is solved)."""

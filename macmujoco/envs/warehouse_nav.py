@@ -10,7 +10,9 @@ more than 0.6 rad off the heading, otherwise drive with a speed profile (at most
 ``speed`` m/s, slowing for corners and to stop at the end) and steer towards the
 waypoint. It yields (stops) while the teammate is on the next 0.7 m of its path:
 TurtleBot 0 always yields, TurtleBot 1 only when TurtleBot 0 is not yielding to it, so
-crossings never deadlock. It SUCCEEDS within ``pos_tol`` m of the goal; FAILED when it
+crossings never deadlock. While ``hold()`` is true (the human is lifting a tool out of
+this robot's basket: driving off would drag the welded tool through the basket's walls)
+it stands still before moving off. It SUCCEEDS within ``pos_tol`` m of the goal; FAILED when it
 makes no progress for ``stall_window`` s while not yielding, or yields for more than
 ``yield_limit`` s; TIMED_OUT after ``max_duration`` s.
 
@@ -81,13 +83,15 @@ class RouteDrive(MobileController):
     """Drive TurtleBot ``index`` to ``goal`` (x m, y m) along its lane (module docstring).
 
     ``teammate()``: returns the teammate's (x, y) and whether it is yielding now;
-    ``yielding``: this controller's own flag (read by the teammate's controller).
+    ``yielding``: this controller's own flag (read by the teammate's controller);
+    ``hold()``: while true the robot stands still (not counted as a stall).
     """
 
     name = "route_drive"
 
     def __init__(self, robot: TurtleBot, index: int, goal: Sequence[float], *,
-                 teammate: Callable[[], tuple[float, float, bool]], speed: float = 0.6,
+                 teammate: Callable[[], tuple[float, float, bool]],
+                 hold: Callable[[], bool] | None = None, speed: float = 0.6,
                  pos_tol: float = 0.04, max_accel: float = 1.5, max_turn_rate: float = 2.5,
                  stall_window: float = 3.0, yield_limit: float = 8.0,
                  max_duration: float = 40.0) -> None:
@@ -98,6 +102,7 @@ class RouteDrive(MobileController):
         self.index = index
         self.goal = (float(goal[0]), float(goal[1]))
         self.teammate = teammate
+        self.hold = hold
         self.speed = check_positive("speed", speed, unit="m/s")
         limit = getattr(robot, "max_speed", math.inf)
         if self.speed > limit - 0.1:
@@ -151,7 +156,9 @@ class RouteDrive(MobileController):
         rem = self.remaining(x, y)
         if rem < self._best - 0.02:
             self._best, self._best_t = rem, t
-        if self.yielding:
+        if self.hold is not None and self.hold():
+            self._best_t = t  # standing still on purpose
+        elif self.yielding:
             if t - self._yield_since > self.yield_limit:
                 return Status.FAILED, (f"blocked by the teammate for {self.yield_limit:g} s "
                                        f"({rem:.2f} m to go)")
@@ -185,7 +192,7 @@ class RouteDrive(MobileController):
         return False
 
     def _command(self, sim: Simulation) -> None:
-        if self.phase != "drive":
+        if self.phase != "drive" or (self.hold is not None and self.hold()):
             self._drive(0.0, 0.0)
             return
         x, y, yaw = self.robot.pose()
