@@ -1,5 +1,9 @@
 # Cen-DDRQN (conditional) on the MuJoCo Warehouse (physics backend): warehouse_cen's settings with a
 # schedule that fits physics speed: 1600 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
+# Measured (docs/results/learning_warehouse_mujoco_cen.json): seeds 0 and 1 first reached
+# 90% of the scripted return 254 at episodes 750 / 600 (1950 s / 1683 s wall, 2 cores
+# shared); final policies 240.2 / 237.0 over 20 greedy episodes, 248.2 / 239.0 at
+# turtlebot_speed 0.8 (scripted 260) without retraining.
 env: WarehouseToolDelivery-v0
 backend: mujoco
 grid_size: null

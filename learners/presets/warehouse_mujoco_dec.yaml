@@ -1,5 +1,8 @@
 # Dec-HDDRQN on the MuJoCo Warehouse (physics backend): warehouse_dec's settings with a
 # schedule that fits physics speed: 1200 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
+# Measured (docs/results/learning_warehouse_dec_and_abstract.json), seed 0: best greedy
+# evaluation 50 of 254 in 1200 episodes (2930 s), final policy -150: clearly worse than
+# Cen-DDRQN, as in the paper.
 env: WarehouseToolDelivery-v0
 backend: mujoco
 grid_size: null
