@@ -44,6 +44,7 @@ from macmujoco.envs.warehouse_scene import (
     TOOL_PREFIXES,
 )
 from macmujoco.sim.geometry import vec_norm
+from macmujoco.sim.robots import in_subtree
 
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
@@ -78,7 +79,7 @@ class Human:
         self._tool_geoms = []
         for b in self._tool_body:
             self._tool_geoms.append(frozenset(
-                g for g in range(m.ngeom) if _descends(m, int(m.geom_bodyid[g]), b)))
+                g for g in range(m.ngeom) if in_subtree(m, int(m.geom_bodyid[g]), b)))
         self._weld = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip_{p}")
                       for p in TOOL_PREFIXES]
         hx, hy = HUMAN_XY
@@ -232,14 +233,6 @@ class Human:
         mujoco.mju_quatZ2Vec(quat, z)
         d.mocap_pos[self._fore_mocap] = hand + 0.5 * z
         d.mocap_quat[self._fore_mocap] = quat
-
-
-def _descends(m: mujoco.MjModel, body: int, root: int) -> bool:
-    while body > 0:
-        if body == root:
-            return True
-        body = int(m.body_parentid[body])
-    return False
 
 
 __all__ = ["HUMAN_STEPS", "HUMAN_STEP_TICKS", "N_TOOLS", "Human"]

@@ -47,7 +47,7 @@ class RobotHandle:
         else:
             self.qpos_adr = int(m.jnt_qposadr[jnt])
             self.qvel_adr = int(m.jnt_dofadr[jnt])
-        self.body_ids = [b for b in range(m.nbody) if _root_chain(m, b, frame)]
+        self.body_ids = [b for b in range(m.nbody) if in_subtree(m, b, frame)]
         self.geom_ids = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in self.body_ids)
         self._bind()
 
@@ -145,7 +145,8 @@ class RobotHandle:
         return hit
 
 
-def _root_chain(m: mujoco.MjModel, body: int, root: int) -> bool:
+def in_subtree(m: mujoco.MjModel, body: int, root: int) -> bool:
+    """Whether body id ``body`` is ``root`` or one of its descendants in ``m``."""
     while body > 0:
         if body == root:
             return True
