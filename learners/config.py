@@ -73,10 +73,13 @@ class Config:
     #: there values the horizon as if the -1 per tick went on for ever.
     bootstrap_truncation: bool = True
 
-    # --- exploration and hysteresis (linear over ``eps_decay_episodes`` episodes)
+    # --- exploration and hysteresis (held for ``eps_hold_episodes`` episodes, then
+    # linear over ``eps_decay_episodes`` episodes)
     eps_start: float = 1.0
     eps_end: float = 0.1
     eps_decay_episodes: int = 4000
+    #: episodes at ``eps_start`` (and ``hysteresis_start``) before the decay begins.
+    eps_hold_episodes: int = 0
     #: hysteretic factor: the learning-rate multiplier on negative TD errors (1.0 = none).
     hysteresis_start: float = 0.2
     hysteresis_end: float = 0.4
@@ -126,7 +129,8 @@ class Config:
                      "target_update_every", "eval_every", "eval_episodes", "rnn_hidden",
                      "head_size", "torch_threads"):
             _at_least(name, getattr(self, name), 1)
-        for name in ("seed", "trace_len", "eps_decay_episodes", "checkpoint_every"):
+        for name in ("seed", "trace_len", "eps_decay_episodes", "eps_hold_episodes",
+                     "checkpoint_every"):
             _at_least(name, getattr(self, name), 0)
         if self.grid_size is not None:
             _at_least("grid_size", self.grid_size, 1)

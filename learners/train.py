@@ -69,6 +69,15 @@ def schedule(start: float, end: float, episode: int, span: int) -> float:
     return float(start + (end - start) * frac)
 
 
+def exploration(cfg: Config, episode: int) -> tuple[float, float]:
+    """(epsilon, hysteresis factor) of training episode ``episode`` (0-based): both hold
+    their start values for ``eps_hold_episodes`` episodes, then go linearly to their end
+    values over ``eps_decay_episodes``."""
+    e = max(0, episode - cfg.eps_hold_episodes)
+    return (schedule(cfg.eps_start, cfg.eps_end, e, cfg.eps_decay_episodes),
+            schedule(cfg.hysteresis_start, cfg.hysteresis_end, e, cfg.eps_decay_episodes))
+
+
 def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | None = None,
              render_mode: str | None = None) -> Any:
     """The env of ``cfg`` (optionally on another backend / with other options)."""
@@ -339,9 +348,7 @@ class Trainer:
                     break
                 t0 = time.perf_counter()
                 e = self.episode
-                eps = schedule(cfg.eps_start, cfg.eps_end, e, cfg.eps_decay_episodes)
-                hyst = schedule(cfg.hysteresis_start, cfg.hysteresis_end, e,
-                                cfg.eps_decay_episodes)
+                eps, hyst = exploration(cfg, e)
                 train_ret, n, loss = self._train_episode(e, eps, hyst)
                 self.episode = e + 1
                 eval_ret = None

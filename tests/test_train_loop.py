@@ -18,7 +18,7 @@ import yaml
 from learners import checkpoint as ckpt
 from learners.config import Config
 from learners.rollout import derive_seed, discounted_return
-from learners.train import METRIC_COLUMNS, Trainer, schedule
+from learners.train import METRIC_COLUMNS, Trainer, exploration, schedule
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -75,6 +75,17 @@ def test_schedule_is_linear_then_flat():
     assert schedule(1.0, 0.1, 9000, 4000) == pytest.approx(0.1)
     assert schedule(0.2, 0.4, 1000, 4000) == pytest.approx(0.25)
     assert schedule(0.2, 0.4, 5, 0) == 0.4
+
+
+def test_exploration_holds_then_decays():
+    cfg = TINY.replace(eps_start=1.0, eps_end=0.1, eps_decay_episodes=100,
+                       hysteresis_start=0.2, hysteresis_end=0.4, eps_hold_episodes=50)
+    assert exploration(cfg, 0) == exploration(cfg, 50) == (1.0, 0.2)
+    assert exploration(cfg, 100) == pytest.approx((0.55, 0.3))
+    assert exploration(cfg, 150) == pytest.approx((0.1, 0.4))
+    assert exploration(cfg.replace(eps_hold_episodes=0), 50) == pytest.approx((0.55, 0.3))
+    with pytest.raises(ValueError, match="eps_hold_episodes"):
+        TINY.replace(eps_hold_episodes=-1)
 
 
 def test_derive_seed_is_stable_distinct_and_accepts_seed_zero():

@@ -54,7 +54,7 @@ from learners.base import EnvSpec, Learner, make_learner
 from learners.cen_ddrqn import conditional_argmax, joint_table
 from learners.config import Config
 from learners.rollout import EVAL_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
-from learners.train import init_weights, schedule
+from learners.train import exploration, init_weights
 
 #: the paper's code on this machine, one core (issue 5): ms per update.
 REFERENCE_MS = {"cen": 270.0, "dec": 18.0}
@@ -133,9 +133,7 @@ def run_until(cfg: Config, *, target: float, max_episodes: int | None = None,
     after: list[float] = []          # evaluations after the target was first reached
     while reached and episode < result["episodes"] + hold_episodes or (
             not reached and episode < max_episodes and time.perf_counter() - t0 < max_seconds):
-        eps = schedule(cfg.eps_start, cfg.eps_end, episode, cfg.eps_decay_episodes)
-        hyst = schedule(cfg.hysteresis_start, cfg.hysteresis_end, episode,
-                        cfg.eps_decay_episodes)
+        eps, hyst = exploration(cfg, episode)
         obs, infos = env.reset(seed=derive_seed(cfg.seed, TRAIN_STREAM, episode))
         learner.reset_episode()
         done = False
