@@ -19,6 +19,9 @@
 # moves in 28 of 33 cases. The abstract-trained weights (init_from) score the physics
 # optimum unchanged (3/3 seeds, transfer_boxpushing6_dec_abstract_to_mujoco.json), but
 # training them on in physics at epsilon 0.1 loses it (held 7%-100% of evaluations).
+# 3000 episodes of pure exploration first (eps_hold_episodes 3000, then epsilon over
+# 2000, replay 300k ticks), seeds 0 and 1: 3 big-box pushes in 6000 episodes each, best
+# 14.1 (953 s / 979 s; learning_mujoco6_dec_hold3000.json).
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
