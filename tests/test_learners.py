@@ -433,6 +433,11 @@ def test_learning_benchmark_backend_presets_and_hold(tmp_path):
     assert (mj.backend, mj.grid_size, mj.algo, mj.seed) == ("mujoco", 6, "dec-hddrqn", 4)
     ab = learning_config("cen-ddrqn", "abstract", 4, [])
     assert (ab.backend, ab.trace_len, ab.batch_size) == ("abstract", 0, 16)
+    # a named preset is used as it is (no LEARNING_SETTINGS), then the overrides
+    t2 = learning_config("dec-hddrqn", "mujoco", 6, ["seed=2"], "boxpushing6_mujoco_dec_tick2")
+    assert (t2.env_options, t2.eps_hold_episodes, t2.hysteresis_end, t2.seed) == (
+        {"decision_tick": 2.0}, 3000, 0.05, 2)
+    assert learning_config("dec-hddrqn", "abstract", 6, [], "boxpushing_dec").trace_len == 4
     with pytest.raises(ValueError, match="'gpu'"):
         learning_config("dec-hddrqn", "gpu", 6, [])
     with pytest.raises(SystemExit):

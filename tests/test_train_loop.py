@@ -330,3 +330,19 @@ def test_init_from_bad_sources_name_the_field(tmp_path):
                 progress=False, tensorboard=False)
     with pytest.raises(ValueError, match="init_from=''"):
         TINY.replace(init_from=" ")
+
+
+def test_eval_on_the_abstract_backend_drops_the_physics_clocks():
+    from eval.evaluate import eval_config
+
+    run = Config(backend="mujoco", grid_size=6, env_options={"decision_tick": 2.0})
+    ab = eval_config(run, "abstract")
+    assert (ab.backend, ab.env_options) == ("abstract", {})            # the abstract grid has no clock
+    assert eval_config(run, "mujoco") == run                            # same backend: kept
+    mj = eval_config(run.replace(backend="abstract", env_options={}), "mujoco",
+                     {"decision_tick": 1.0})
+    assert mj.env_options == {"decision_tick": 1.0}
+    # options other than the clocks are never dropped (the env then names a bad one)
+    wh = Config(env="WarehouseToolDelivery-v0", backend="mujoco", grid_size=None,
+                env_options={"turtlebot_speed": 0.8, "decision_tick": 1.0})
+    assert eval_config(wh, "abstract").env_options == {"turtlebot_speed": 0.8}

@@ -74,17 +74,19 @@ MUJOCO_PRESETS = {"dec-hddrqn": "boxpushing6_mujoco_dec", "cen-ddrqn": "boxpushi
 BACKENDS = ("abstract", "mujoco")
 
 
-def learning_config(algo: str, backend: str, grid: int, overrides: list[str]) -> Config:
+def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
+                    preset: str | None = None) -> Config:
     """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS with
-    LEARNING_SETTINGS on abstract, MUJOCO_PRESETS on mujoco), then ``overrides``
-    (``key=value``), then ``backend``, ``grid`` and ``algo``."""
+    LEARNING_SETTINGS on abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``
+    (as it is), then ``overrides`` (``key=value``), then ``backend``, ``grid`` and
+    ``algo``."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
     if algo not in PRESETS:
         raise ValueError(f"unknown algo {algo!r}; choose from {sorted(PRESETS)}")
-    if backend == "abstract":
+    if preset is None and backend == "abstract":
         preset, overrides = PRESETS[algo], [*LEARNING_SETTINGS, *overrides]
-    else:
+    elif preset is None:
         preset = MUJOCO_PRESETS[algo]
     return Config.from_yaml(preset, overrides).replace(backend=backend, grid_size=grid,
                                                        algo=algo)
@@ -352,6 +354,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--init-from", metavar="PATTERN",
                    help="start each run from this run directory's weights; {algo} and "
                         "{seed} are filled in (e.g. runs/abs/{algo}_s{seed})")
+    p.add_argument("--preset", metavar="NAME",
+                   help="preset of every learning run instead of the defaults "
+                        "(PRESETS + LEARNING_SETTINGS, MUJOCO_PRESETS)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="config override for every learning run, after "
                         f"{LEARNING_SETTINGS} (repeatable; e.g. --set trace_len=4)")
@@ -418,9 +423,12 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                            "hold": args.hold,
                            "runs_dir": None if args.runs_dir is None else str(args.runs_dir),
                            "from_runs": args.from_runs, "init_from": args.init_from,
+                           "preset": args.preset,
                            "overrides": ([*LEARNING_SETTINGS, *args.set]
-                                         if args.backend == "abstract" else list(args.set))}
-    bases = {a: learning_config(a, args.backend, args.grid, list(args.set)) for a in algos}
+                                         if args.backend == "abstract" and args.preset is None
+                                         else list(args.set))}
+    bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset)
+             for a in algos}
     optima = {a: optimal_for_config(bases[a]) for a in algos}
     tasks = [(a, seed) for a in algos for seed in range(args.seeds)]
     results: dict[tuple[str, int], dict[str, Any]] = {}
@@ -455,7 +463,8 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
             for seed, r in enumerate(runs):
                 r["init_from"] = args.init_from.format(algo=algo, seed=seed)
         reached = [r for r in runs if r["reached"]]
-        preset = PRESETS[algo] if args.backend == "abstract" else MUJOCO_PRESETS[algo]
+        preset = args.preset or (PRESETS[algo] if args.backend == "abstract"
+                                 else MUJOCO_PRESETS[algo])
         out[algo] = {"preset": preset, "config": bases[algo].to_dict(),
                      "optimal": optima[algo], "runs": runs,
                      "reached": len(reached),

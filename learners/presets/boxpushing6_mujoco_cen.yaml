@@ -10,6 +10,9 @@
 # but seeds 1, 2 stayed on a small box (14.1) to 1000 / 380 episodes. Exploration is the
 # bottleneck: a uniformly random joint policy pushes the big box in 1 of 300 physics
 # episodes (5 of 1000 abstract); until one is in the replay nothing learns it.
+# With a 2 s decision tick (--set "env_options={decision_tick: 2.0}", optimum 81.0):
+# seeds 0, 1 reached 90% at episodes 330, 580 (78, 174 s), seed 2 not in 1200 (small box,
+# 16.8); docs/results/learning_mujoco6_cen_tick2.json.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
