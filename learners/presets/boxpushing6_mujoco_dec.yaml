@@ -23,13 +23,13 @@
 # 2000, replay 300k ticks), seeds 0 and 1: 3 big-box pushes in 6000 episodes each, best
 # 14.1 (953 s / 979 s; learning_mujoco6_dec_hold3000.json).
 # Why (python -m eval.bench.exploration, exploration_boxpushing6.json): a random robot's
-# push at the big box is joined by its teammate in ~0.5% of pushes here, against ~2% on
+# push at the big box is joined by its teammate in 0.5% of pushes here, against 1.7% on
 # the abstract grid, so a hysteretic learner values that push above a small box only
-# while its hysteresis factor stays below ~15 p / (1 - p), ~0.07 (the 0.2 -> 0.4 ramp
+# while its hysteresis factor stays below ~15 p / (1 - p) = 0.07 (the 0.2 -> 0.4 ramp
 # is above it). A constant 0.05 with 4000 exploration episodes first (then epsilon over
 # 2000, 7000 episodes, 1026 s): 5 big-box pushes, best 6.7, not reached either
 # (learning_mujoco6_dec_b05_hold4000.json): too few joint pushes to learn from. With a
-# 2 s decision tick they are ~3x as frequent: preset boxpushing6_mujoco_dec_tick2.
+# 2 s decision tick they are 2.3x as frequent: preset boxpushing6_mujoco_dec_tick2.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6

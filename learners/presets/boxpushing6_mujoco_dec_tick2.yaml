@@ -3,10 +3,11 @@
 # (scripted optimum: 5 ticks, return 81.0, as on the abstract 6x6 grid; at the 1 s
 # default it takes 9 ticks, 65.60). Settings from the measured exploration statistics
 # (python -m eval.bench.exploration): a random robot's push at the big box is joined by
-# its teammate in ~0.5% of pushes at 1 s, ~1.3% at 2 s, 1.7-2.3% on the abstract grid;
-# a hysteretic learner prefers the big box to a small box only while its hysteresis
-# factor is below about 15 p / (1 - p) (~0.07 at 1 s, ~0.2 at 2 s, ~0.3 abstract, where
-# the authors' 0.2 -> 0.4 works). Hence: 3000 episodes of pure exploration (to collect
+# its teammate in 0.5% of pushes at 1 s, 0.9% at 2 s, 1.7% on the abstract grid
+# (1500 random episodes each; joint pushes per episode 0.002, 0.005, 0.010); a
+# hysteretic learner prefers the big box to a small box only while its hysteresis factor
+# is below about 15 p / (1 - p) (0.07 at 1 s, 0.14 at 2 s, 0.26 abstract, where the
+# authors' 0.2 -> 0.4 works). Hence: 3000 episodes of pure exploration (to collect
 # joint pushes), then epsilon 1.0 -> 0.1 over 2000, and a constant hysteresis of 0.05.
 # Measured (docs/results/learning_mujoco6_dec_tick2.json, 3 seeds sharing 2 cores):
 # 90% of the optimum first reached at episode 2660 (seed 1, 840 s) and 4530 (seed 2,
