@@ -66,27 +66,19 @@ class EvalReport:
                 f"{d['mean_ticks']:.1f} ticks, terminated {100 * d['success_rate']:.0f}%")
 
 
-#: env options of the physics clocks (s); a backend without them (the abstract ones, whose
-#: tick is the unit) evaluates a policy trained with them without them.
-CLOCK_OPTIONS = ("physics_timestep", "control_period", "decision_tick")
-
-
 def eval_config(run_cfg: Config, backend: str | None = None,
                 env_options: dict | None = None) -> Config:
     """The run's config moved to another backend / with changed env options (``env_options``
-    on top of the run's). Moving to a backend whose env does not take the physics clock
-    options (:data:`CLOCK_OPTIONS`) drops them; any other option is kept as it is."""
-    import inspect
-
-    from macmujoco.registry import env_class
+    on top of the run's). Moving to another backend drops the physics clock options its
+    env does not take (:func:`macmujoco.registry.portable_options`)."""
+    from macmujoco.registry import portable_options
 
     changes: dict[str, Any] = {}
     options = dict(run_cfg.env_options)
     if backend is not None:
         changes["backend"] = backend
         if backend != run_cfg.backend:
-            takes = inspect.signature(env_class(run_cfg.env, backend)).parameters
-            options = {k: v for k, v in options.items() if k not in CLOCK_OPTIONS or k in takes}
+            options = portable_options(run_cfg.env, backend, options)
     options.update(env_options or {})
     if options != run_cfg.env_options:
         changes["env_options"] = options

@@ -80,10 +80,13 @@ def exploration(cfg: Config, episode: int) -> tuple[float, float]:
 
 def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | None = None,
              render_mode: str | None = None) -> Any:
-    """The env of ``cfg`` (optionally on another backend / with other options)."""
+    """The env of ``cfg`` (optionally on another backend, without the physics clock
+    options that backend does not take, and / or with other options)."""
     kw = cfg.env_kwargs()
-    if backend is not None:
-        kw["backend"] = backend
+    if backend is not None and backend != kw["backend"]:
+        from macmujoco.registry import portable_options
+
+        kw = {**portable_options(cfg.env, backend, kw), "backend": backend}
     if env_options:
         kw.update(env_options)
     if render_mode is not None:

@@ -59,6 +59,22 @@ def env_class(env_id: str, backend: str = "mujoco") -> type:
     return getattr(importlib.import_module(module), cls)
 
 
+#: env options of the physics clocks (s); the abstract backends (whose tick is the unit)
+#: do not take them.
+CLOCK_OPTIONS = ("physics_timestep", "control_period", "decision_tick")
+
+
+def portable_options(env_id: str, backend: str, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` for ``env_id`` on ``backend``: the physics clock options
+    (:data:`CLOCK_OPTIONS`) dropped where that backend's env does not take them (a policy
+    trained with a 2 s tick runs on the abstract grid as it is); every other option is
+    kept, so that the env names a bad one."""
+    import inspect
+
+    takes = inspect.signature(env_class(env_id, backend)).parameters
+    return {k: v for k, v in options.items() if k not in CLOCK_OPTIONS or k in takes}
+
+
 def make(env_id: str, backend: str = "mujoco", **kwargs: Any):
     """Create a PettingZoo ``ParallelEnv``: ``make("BoxPushing-v0", grid_size=10)``.
 

@@ -346,3 +346,9 @@ def test_eval_on_the_abstract_backend_drops_the_physics_clocks():
     wh = Config(env="WarehouseToolDelivery-v0", backend="mujoco", grid_size=None,
                 env_options={"turtlebot_speed": 0.8, "decision_tick": 1.0})
     assert eval_config(wh, "abstract").env_options == {"turtlebot_speed": 0.8}
+    # the env factory (final videos on another backend) follows the same rule
+    from learners.train import make_env
+    from macmujoco.registry import portable_options
+
+    assert make_env(run, backend="abstract").backend == "abstract"
+    assert portable_options("BoxPushing-v0", "mujoco", {"decision_tick": 2.0}) == {"decision_tick": 2.0}
