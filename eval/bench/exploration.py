@@ -52,7 +52,7 @@ class _CountingRandom(RandomPolicy):
     def act(self, obs, infos):
         out = super().act(obs, infos)
         for agent, a in out.items():
-            if infos[agent]["mac_done"] and a == PUSH and int(np.argmax(obs[agent][:5])) == BIG:
+            if infos[agent]["mac_done"] and a == PUSH and obs[agent][BIG] > 0.5:
                 self.pushes_at_big += 1
         return out
 
