@@ -6,7 +6,8 @@ other settings that do not change what is learned, such as ``episodes`` or
 ``checkpoint_every``); each group becomes one curve: the mean over its seeds of the
 evaluation return (the discounted return of greedy episodes, every ``eval_every``
 training episodes), a band of one standard error of that mean, both smoothed by a moving
-average over ``smooth`` (10) neighbouring evaluation points, and the scripted optimal
+average over ``smooth`` (10) neighbouring evaluation points (the window shrinks
+symmetrically at the ends, and the unsmoothed mean is drawn thinly underneath), and the scripted optimal
 discounted return of the domain as a dash-dot line.
 
 Torch-free: only numpy, yaml and matplotlib (Agg) are imported.
@@ -90,15 +91,26 @@ def read_run(run_dir: str | Path) -> RunCurve:
 
 
 def smooth(y: np.ndarray, window: int) -> np.ndarray:
-    """Centred moving average over ``window`` neighbouring points (shrinking at the ends)."""
+    """Centred moving average over ``window`` neighbouring points.
+
+    Point ``i`` averages ``y[i - window // 2 : i + window - window // 2]``. Where that
+    span would reach past either end, the window shrinks symmetrically around ``i``
+    (to ``y[i - h : i + h + 1]`` with ``h`` the distance to the nearer end), so the
+    first and last points are the raw values: a curve is never drawn flat at its ends
+    from points far from them.
+    """
     y = np.asarray(y, np.float64)
-    if window <= 1 or len(y) == 0:
+    n = len(y)
+    if window <= 1 or n == 0:
         return y.copy()
     c = np.concatenate([[0.0], np.cumsum(y)])
-    idx = np.arange(len(y))
-    lo = np.clip(idx - window // 2, 0, len(y))
-    hi = np.clip(lo + window, 0, len(y))
-    lo = np.clip(hi - window, 0, len(y))
+    idx = np.arange(n)
+    left, right = window // 2, window - 1 - window // 2
+    lo, hi = idx - left, idx + right + 1
+    cut = (lo < 0) | (hi > n)
+    h = np.minimum(np.minimum(idx, n - 1 - idx), left)
+    lo = np.where(cut, idx - h, lo)
+    hi = np.where(cut, idx + h + 1, hi)
     return (c[hi] - c[lo]) / (hi - lo)
 
 
@@ -188,6 +200,8 @@ def plot_groups(groups: Sequence[GroupCurve], out: str | Path, *, window: int = 
         col = colors[i % len(colors)]
         m, s = smooth(g.mean, window), smooth(g.stderr, window)
         n = len(g.runs)
+        if window > 1:  # the unsmoothed mean under the smoothed line
+            ax.plot(g.episodes, g.mean, color=col, lw=0.6, alpha=0.35)
         ax.plot(g.episodes, m, color=col, lw=1.6, label=f"{g.label} ({n} seed{'s' * (n > 1)})")
         if n > 1:
             ax.fill_between(g.episodes, m - s, m + s, color=col, alpha=0.25, lw=0)

@@ -113,6 +113,21 @@ def _fake_run(d: Path, seed: int, returns: list[float], algo: str = "dec-hddrqn"
     return d
 
 
+def test_smoothed_curve_ends_at_the_runs_end(tmp_path):
+    """Two seeds of 15 evaluation points, one jumping to 81.0 in its last points and one
+    staying near 8.7 (the case the full end window drew flat at ~24.5): the smoothed
+    curve's last point is the mean of the two final returns."""
+    flat = [8.7] * 15
+    jump = [8.7] * 11 + [81.0] * 4
+    a = _fake_run(tmp_path / "a", 0, flat)
+    b = _fake_run(tmp_path / "b", 1, jump)
+    (g,) = group_curves([read_run(a), read_run(b)])
+    m = smooth(g.mean, 10)
+    assert m[-1] == pytest.approx((8.7 + 81.0) / 2)
+    assert m[0] == pytest.approx(8.7)
+    assert m[-2] == pytest.approx(np.mean(g.mean[-3:]))
+
+
 def test_mean_stderr_and_smoothing_by_hand(tmp_path):
     a = _fake_run(tmp_path / "a", 0, [0.0, 2.0, 4.0])
     b = _fake_run(tmp_path / "b", 1, [2.0, 2.0, 8.0, 9.0])  # longer: cut to the shortest
@@ -123,9 +138,11 @@ def test_mean_stderr_and_smoothing_by_hand(tmp_path):
     assert dec.mean.tolist() == [1.0, 2.0, 6.0]
     assert dec.stderr == pytest.approx([1.0, 0.0, 2.0])  # std(ddof=1)/sqrt(2)
     assert len(dec.runs) == 2 and len(groups["cen-ddrqn"].runs) == 1
-    assert smooth(np.array([0.0, 3.0, 6.0, 9.0]), 2).tolist() == [1.5, 1.5, 4.5, 7.5]
-    assert smooth(np.arange(20.0), 10)[10] == pytest.approx(np.mean(np.arange(5, 15)))
-    assert smooth(np.arange(20.0), 10)[0] == pytest.approx(np.mean(np.arange(0, 10)))
+    assert smooth(np.array([0.0, 3.0, 6.0, 9.0]), 2).tolist() == [0.0, 1.5, 4.5, 7.5]
+    ramp = smooth(np.arange(20.0), 10)
+    assert ramp[10] == pytest.approx(np.mean(np.arange(5, 15)))
+    # the window shrinks symmetrically at the ends: a linear ramp stays exact there
+    assert ramp[[0, 1, 2, 17, 18, 19]].tolist() == pytest.approx([0, 1, 2, 17, 18, 19])
     out = plot_runs([tmp_path / "*"], tmp_path / "p.png", optimal=False)
     assert out.stat().st_size > 0
     with pytest.raises(ValueError, match=".png"):
