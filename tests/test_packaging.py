@@ -8,7 +8,10 @@ import sys
 import venv
 from pathlib import Path
 
-import tomllib
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10 (pyproject.toml declares >= 3.10)
+    import tomli as tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,6 +27,12 @@ def test_every_subpackage_is_listed_in_pyproject():
         for init in (ROOT / top).rglob("__init__.py"):
             rel = init.parent.relative_to(ROOT)
             found.add(".".join(rel.parts))
+    # data folders ship as (namespace) packages of their own, so setuptools lists them
+    # without warnings: assets/<folder> is macmujoco.assets.<folder>
+    for data in [*(ROOT / "assets").iterdir(), ROOT / "learners" / "presets"]:
+        if data.is_dir() and data.name != "__pycache__" and any(data.glob("*.*")):
+            rel = data.relative_to(ROOT).parts
+            found.add(".".join(("macmujoco", *rel) if rel[0] == "assets" else rel))
     missing = found - _listed_packages()
     assert not missing, f"add these packages to pyproject.toml [tool.setuptools] packages: {missing}"
 
