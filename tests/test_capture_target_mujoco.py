@@ -59,17 +59,22 @@ def test_make_gives_the_mujoco_backend_with_the_abstract_spaces() -> None:
     assert env.sim.bounds == (0.0, 0.0, 5 * CELL, 5 * CELL)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 7])
-def test_start_cells_match_the_abstract_backend(seed: int) -> None:
-    env = macmujoco.make("CaptureTarget-v0", grid_size=6)
-    ref = macmujoco.make("CaptureTarget-v0", backend="abstract", grid_size=6)
-    env.reset(seed=seed)
-    ref.reset(seed=seed)
-    assert env.positions() == ref.positions()
-    cells = set(env.positions().values())
-    assert len(cells) == 3  # three distinct cells
-    for name, (x, y, *_) in env.poses().items():  # on the cell centres
-        assert (x, y) == pytest.approx(cell_centre(*env.positions()[name]), abs=1e-9)
+def test_start_cells_match_the_abstract_backend_and_are_distinct() -> None:
+    env = macmujoco.make("CaptureTarget-v0", grid_size=4)
+    ref = macmujoco.make("CaptureTarget-v0", backend="abstract", grid_size=4)
+    matched = redrawn = 0
+    for seed in range(40):
+        env.reset(seed=seed)
+        ref.reset(seed=seed)
+        assert len(set(env.positions().values())) == 3  # bodies cannot share a cell
+        if len(set(ref.positions().values())) == 3:
+            assert env.positions() == ref.positions()  # the same draw
+            matched += 1
+        else:
+            redrawn += 1
+        for name, (x, y, *_) in env.poses().items():  # on the cell centres
+            assert (x, y) == pytest.approx(cell_centre(*env.positions()[name]), abs=1e-9)
+    assert matched >= 30 and redrawn >= 1  # abstract starts coincide with p ~ 3/16
 
 
 @pytest.mark.parametrize("kwargs, bad", [
@@ -213,7 +218,9 @@ def test_move_to_target_runs_with_frozen_observations_until_it_reaches_the_cell(
     first = {a: o.copy() for a, o in obs.items()}
     running_ticks = 0
     for _ in range(20):
-        goals = [env.last_seen(i) for i in (0, 1)]  # the goals during the coming tick
+        # flicker 0: each robot runs Move_to_Target and sees the target, so its goal in
+        # the coming tick is the target cell of the latest look
+        goals = [env.positions()["target"]] * 2
         obs, _, term, _, infos = env.step(_both(0))
         if term["robot_0"]:
             break
@@ -231,33 +238,55 @@ def test_move_to_target_runs_with_frozen_observations_until_it_reaches_the_cell(
     assert running_ticks >= 4  # 3+ m to drive: the macro-action lasts several ticks
 
 
-def test_observation_encoding_and_state() -> None:
-    env = macmujoco.make("CaptureTarget-v0", grid_size=6, flicker=0.5)
+@pytest.mark.parametrize("kind, scale, stay", [("macro", 6.0, 1), ("primitive", 2.5, 4)])
+def test_observation_encoding_and_state(kind: str, scale: float, stay: int) -> None:
+    """The abstract backend's encoding and the reference's scales: N (macro), (N-1)/2
+    (primitive); -1, -1 when hidden."""
+    env = macmujoco.make("CaptureTarget-v0", grid_size=6, flicker=0.5, actions=kind)
+    ref = macmujoco.make("CaptureTarget-v0", backend="abstract", grid_size=6, actions=kind)
+    assert env.obs_scale == ref.obs_scale == scale
+    assert env.observation_space("robot_0") == ref.observation_space("robot_0")
+    f = np.float32
     hidden = shown = 0
-    for seed in range(4):
+    for seed in range(3):
         obs, infos = env.reset(seed=seed)
-        for _ in range(6):
+        for _ in range(5):
             for a in AGENTS:
                 if not infos[a]["mac_done"]:
                     continue
                 o = obs[a]
                 assert o.dtype == np.float32 and o.shape == (4,)
+                assert env.observation_space(a).contains(o)
                 rx, ry = env.positions()[a]
-                assert list(o[:2]) == pytest.approx([rx / 5, ry / 5])
+                assert o[:2].tolist() == [f(rx / scale), f(ry / scale)]
                 if o[2] < 0:
                     hidden += 1
                     assert list(o[2:]) == [-1.0, -1.0]
                 else:
                     shown += 1
                     tx, ty = env.positions()["target"]
-                    assert list(o[2:]) == pytest.approx([tx / 5, ty / 5])
+                    assert o[2:].tolist() == [f(tx / scale), f(ty / scale)]
             s = env.state()
             cells = [v for k in ("robot_0", "robot_1", "target") for v in env.positions()[k]]
-            assert list(s) == pytest.approx([c / 5 for c in cells])
-            obs, _, term, trunc, infos = env.step(_both(1))
+            assert s.tolist() == [f(c / scale) for c in cells]
+            obs, _, term, trunc, infos = env.step(_both(stay))
             if term["robot_0"] or trunc["robot_0"]:
                 break
-    assert hidden >= 5 and shown >= 5
+    assert hidden >= 3 and shown >= 3
+
+
+def test_goal_memory_updates_only_while_running_move_to_target() -> None:
+    env = macmujoco.make("CaptureTarget-v0", grid_size=6, flicker=0.0, noise=0.0)
+    env.reset(seed=0)
+    _place(env, [(*cell_centre(0, 0), 0.0), (*cell_centre(5, 0), math.pi)], (3, 4))
+    env._look()
+    for _ in range(2):
+        env.step(_both(1))  # Stay, seeing the target every tick
+    assert env.last_seen(0) is None and env.last_seen(1) is None
+    seen = env.positions()["target"]
+    _, _, _, _, infos = env.step({"robot_0": 0, "robot_1": 1})
+    assert env.last_seen(0) == seen and env.last_seen(1) is None
+    assert infos["robot_0"]["mac_status"] == "running"
 
 
 # ------------------------------------------------------------------ capture

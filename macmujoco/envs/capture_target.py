@@ -7,9 +7,12 @@ position servos. Agents, actions, observation encoding, global state and ``infos
 those of the abstract backend (:mod:`macmujoco.abstract.capture_target`), so policies
 and learners run unchanged on both.
 
-Start: three distinct cells drawn uniformly (the same draw as the abstract backend, so
-a seed gives the same start cells on both); robots on their cell centres with a
-uniformly random heading, the puck on its cell centre.
+Start: three cells drawn as the abstract backend draws them (three independent uniform
+cells, the same random numbers), redrawn until they are distinct, since bodies cannot
+overlap; so a seed gives the same start cells on both backends whenever the abstract
+draw has three distinct cells (the abstract ones coincide with probability about
+``3 / N**2``). Robots stand on their cell centres with a uniformly random heading, the
+puck on its cell centre.
 
 One tick (``decision_tick`` = 1 s of simulated time):
 
@@ -29,12 +32,15 @@ One tick (``decision_tick`` = 1 s of simulated time):
      whose goal cell lies outside the arena is refused: the robot stays and the action
      fails.
    * macro ``Move_to_Target`` (0): :class:`~macmujoco.envs.capture_target_nav.ChaseTarget`
-     towards the centre of the robot's last observed target cell, updated at every tick
-     in which the robot sees the target; each tick, with probability ``noise``, the
-     waypoint slips one cell sideways. It succeeds when the robot's centre comes within
-     ``capture_radius`` of that cell centre, fails when blocked for 3 s (no 2 cm of
-     progress), and fails at once (after one tick of standing still) when the robot has
-     never seen the target; otherwise it runs until the episode ends.
+     towards the centre of the robot's goal cell. The goal memory follows the reference
+     rule of the abstract backend: it becomes the observed target cell on every tick the
+     robot runs Move_to_Target and its latest look (the one at the end of the previous
+     tick) shows the target, and ticks spent in Stay never update it. Each tick, with
+     probability ``noise``, the waypoint slips one cell sideways. It succeeds when the
+     robot's centre comes within ``capture_radius`` of that cell centre, fails when
+     blocked for 3 s (no 2 cm of progress), and fails at once (after one tick of
+     standing still) when the robot has no goal (it never saw the target while running
+     Move_to_Target); otherwise it runs until the episode ends.
      Started within ``capture_radius`` of its goal, it holds still one tick and succeeds.
      ``Stay`` (1) holds still for one tick.
 3. capture: reward +1 and the episode terminates when at the end of the tick both
@@ -42,8 +48,8 @@ One tick (``decision_tick`` = 1 s of simulated time):
    ``CELL / sqrt(2)`` = 0.354 m: the disc circumscribing the target's cell);
 4. each robot looks at the target: seen with probability ``1 - flicker``.
 
-How the physical version differs from the paper's torus (the abstract backend keeps
-the torus):
+How the physical version differs from the reference rules (the abstract backend keeps
+them all), and why:
 
 * Walls instead of wrap-around: a target move or a primitive robot move that would
   leave the arena is refused (the target stays put for the tick; the robot stays and
@@ -62,11 +68,26 @@ the torus):
 * Motion takes time: robots accelerate, turn and brake, so a primitive move that needs a
   turn may finish after its tick, and Move_to_Target covers up to 1.2 cells per tick
   (0.6 m/s cruise).
+* Tick order: robots and target move at the same time (physics has no "robots first"),
+  so the capture is checked once, at the end of the tick; the target's move is decided
+  at the start of the tick and refused when a robot blocks its path. In the reference
+  the robots move first and a capture before the target moves freezes the target.
+* Move_to_Target drives a continuous controller (to an approach slot beside the goal
+  cell's centre, detouring round the teammate and the puck: two bodies cannot share
+  the target's cell), not the reference's one-cell greedy planner with random ties; its
+  slip is a one-cell sideways offset of the waypoint for the tick. It
+  ends within ``capture_radius`` of the goal centre rather than on the goal cell, and at
+  a capture every running macro-action ends (``"the target is captured"``), where the
+  reference leaves it running.
+* Start cells are distinct (see above).
 
-Observation of a robot (float32, 4 values in [-1, 1], as the abstract backend):
-``ix / (N - 1), iy / (N - 1)`` of the cell holding its centre, then the cell holding the
-puck's centre the same way, or ``-1, -1`` when the target is hidden in that tick.
-Global state (6 values): both robots' and the target's cells, normalised the same way.
+Observation of a robot (float32, 4 values, encoded exactly as the abstract backend,
+with the reference's scales): ``ix / s, iy / s`` of the cell holding its centre, then the
+cell holding the puck's centre the same way, or ``-1, -1`` when the target is hidden in
+that tick; ``s`` is :func:`~macmujoco.abstract.capture_target.obs_scale`: ``N`` for the
+macro version, ``(N - 1) / 2`` for the primitive version (observation space
+``Box(-1, 1)`` or ``Box(-1, 2)``). Global state (6 values): both robots' and the target's
+cells, divided by the same scale.
 """
 
 from __future__ import annotations
@@ -79,6 +100,8 @@ from macmujoco.abstract.capture_target import (
     MACRO_ACTIONS,
     PRIMITIVE_ACTIONS,
     UNSEEN,
+    obs_high,
+    obs_scale,
 )
 from macmujoco.controllers.mobile import Stay
 from macmujoco.envs.base import MacroEnv, check_int_range
@@ -184,7 +207,10 @@ class CaptureTargetEnv(MacroEnv):
         self.camera = camera
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
-        self._setup([list(names), list(names)], [4, 4], 6, obs_low=UNSEEN, obs_high=1.0)
+        #: divisor of the observed coordinates (N macro, (N - 1) / 2 primitive)
+        self.obs_scale = obs_scale(n, actions)
+        self._setup([list(names), list(names)], [4, 4], 6, obs_low=UNSEEN,
+                    obs_high=obs_high(actions))
         self._primitive = actions == "primitive"
         world = build_world(n, render_size=self.render_size)
         self.sim = world.build(physics_timestep=physics_timestep,
@@ -208,7 +234,9 @@ class CaptureTargetEnv(MacroEnv):
         n = self.grid_size
         sim = self.sim
         sim.reset()
-        cells = rng.choice(n * n, size=3, replace=False).tolist()
+        cells = rng.integers(0, n * n, size=3).tolist()  # the abstract backend's draw
+        while len(set(cells)) < 3:  # bodies cannot share a cell: redraw
+            cells = rng.integers(0, n * n, size=3).tolist()
         yaws = rng.uniform(-math.pi, math.pi, size=2).tolist()
         for i, robot in enumerate(self.robots):
             x, y = cell_centre(cells[i] % n, cells[i] // n)
@@ -218,7 +246,8 @@ class CaptureTargetEnv(MacroEnv):
         sim.forward()
         self._ctrl: list[CellStep | ChaseTarget | Stay | None] = [None, None]
         self._seen = [False, False]
-        self._last = [(-1, -1), (-1, -1)]
+        self._seen_cell = [(-1, -1), (-1, -1)]  # the target cell of the latest look
+        self._last = [(-1, -1), (-1, -1)]  # Move_to_Target goal memory
         self._move_goal: list[tuple[int, int] | None] = [None, None]
         self._move_dir = [_STAY, _STAY]
         self.captured = False
@@ -232,7 +261,7 @@ class CaptureTargetEnv(MacroEnv):
             seen = bool(rng.random() >= self.flicker)
             self._seen[i] = seen
             if seen:
-                self._last[i] = cell
+                self._seen_cell[i] = cell
 
     def robot_cell(self, i: int) -> tuple[int, int]:
         """The cell holding robot i's centre."""
@@ -245,17 +274,17 @@ class CaptureTargetEnv(MacroEnv):
         return cell_of(x, y, self.grid_size)
 
     def _observe(self, i: int) -> np.ndarray:
-        s = 1.0 / (self.grid_size - 1)
+        s = self.obs_scale
         rx, ry = self.robot_cell(i)
         if self._seen[i]:
             tx, ty = self.target_cell()
-            return np.array((rx * s, ry * s, tx * s, ty * s), np.float32)
-        return np.array((rx * s, ry * s, UNSEEN, UNSEEN), np.float32)
+            return np.array((rx / s, ry / s, tx / s, ty / s), np.float32)
+        return np.array((rx / s, ry / s, UNSEEN, UNSEEN), np.float32)
 
     def _global_state(self) -> np.ndarray:
-        s = 1.0 / (self.grid_size - 1)
+        s = self.obs_scale
         cells = (self.robot_cell(0), self.robot_cell(1), self.target_cell())
-        return np.array([v * s for c in cells for v in c], np.float32)
+        return np.array([v / s for c in cells for v in c], np.float32)
 
     def positions(self) -> dict[str, tuple[int, int]]:
         """Cells of the robots and the target, for tests and tools."""
@@ -268,7 +297,8 @@ class CaptureTargetEnv(MacroEnv):
                 "target": self.target.position()}
 
     def last_seen(self, i: int) -> tuple[int, int] | None:
-        """Robot i's last observed target cell (None if never seen this episode)."""
+        """Robot i's Move_to_Target goal memory: the target cell it last observed on a
+        tick it ran Move_to_Target (None if there is none yet this episode)."""
         return None if self._last[i][0] < 0 else self._last[i]
 
     def distances(self) -> tuple[float, float]:
@@ -325,6 +355,8 @@ class CaptureTargetEnv(MacroEnv):
     def _start_macro(self, i: int, a: int) -> None:
         sim, robot = self.sim, self.robots[i]
         self._move_goal[i] = None
+        if a != _MACRO_STAY and self._seen[i]:
+            self._last[i] = self._seen_cell[i]  # a sighting while running Move_to_Target
         if a == _MACRO_STAY or self._last[i][0] < 0:
             self._ctrl[i] = self._stays[i].start(sim)
             return
@@ -342,6 +374,7 @@ class CaptureTargetEnv(MacroEnv):
         """Per-tick update of a running Move_to_Target: new goal, this tick's slip."""
         c = self._ctrl[i]
         if self._seen[i]:
+            self._last[i] = self._seen_cell[i]
             c.retarget(cell_centre(*self._last[i]))
         sx = sy = 0.0
         u = self._np_random.random()
