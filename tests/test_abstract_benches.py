@@ -69,3 +69,12 @@ def test_sim_bench_backend_abstract_measures_every_domain(tmp_path):
     assert {k.split()[0] for k in rates} == {
         "BoxPushing-v0", "CaptureTarget-v0", "WarehouseToolDelivery-v0"}
     assert all(r["ticks_per_cpu_s"] > 1000 for r in rates.values())
+
+
+def test_optimal_cli_prints_capture_target_means_with_their_standard_error(capsys):
+    assert optimal.DEFAULT_EPISODES["abstract"] >= 2000
+    assert optimal.main(["--backend", "abstract", "--domain", "CaptureTarget-v0",
+                         "--episodes", "30"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "CaptureTarget" in ln]
+    assert len(lines) == 4  # macro and primitive, sizes 4 and 10
+    assert all("g=0.95:" in ln and "+-" in ln and "(30 ep.)" in ln for ln in lines)

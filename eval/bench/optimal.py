@@ -9,7 +9,8 @@ and 0.98 (and 1.0 for the Warehouse), with the domain's default horizon:
 * BoxPushing-v0, policy ``optimal``, sizes 4, 6, 8, 10, 12, 14, 20, 30, macro and
   primitive actions (deterministic: one episode);
 * CaptureTarget-v0, policy ``optimal``, sizes 4 and 10, macro and primitive, mean over
-  ``--episodes`` seeds (0, 1, ...) with the standard error;
+  ``--episodes`` seeds (0, 1, ...; default 2000 on the abstract backend, 40 on MuJoCo)
+  with the standard error (printed as ``mean +- SE``);
 * WarehouseToolDelivery-v0, policy ``scripted``, TurtleBot speeds 0.6 and 0.8 m per
   tick (deterministic).
 
@@ -43,7 +44,7 @@ GAMMAS = {"BoxPushing-v0": (0.95, 0.98), "CaptureTarget-v0": (0.95, 0.98),
 POLICY = {env_id: reference_policy(env_id) for env_id in GAMMAS}
 STOCHASTIC = {"CaptureTarget-v0"}
 #: seeds averaged for stochastic domains, per backend
-DEFAULT_EPISODES = {"abstract": 200, "mujoco": 40}
+DEFAULT_EPISODES = {"abstract": 2000, "mujoco": 40}
 
 
 #: ``sum_t gamma^t r_t`` with t counted from 0 (kept under its old name)
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--backend", default="abstract", choices=list(BACKENDS))
     p.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     p.add_argument("--episodes", type=int, default=None,
-                   help="seeds averaged for stochastic domains (default 200 abstract, "
+                   help="seeds averaged for stochastic domains (default 2000 abstract, "
                         "40 mujoco)")
     p.add_argument("--domain", action="append", dest="domains", choices=list(POLICY),
                    help="only this domain (repeatable)")
@@ -128,10 +129,13 @@ def main(argv: list[str] | None = None) -> int:
     for env_id, per_kind in figures.items():
         for kind, rows in per_kind.items():
             for label, r in rows.items():
-                rets = "  ".join(f"g={k.split('_')[-1]}: {v:8.3f}" for k, v in r.items()
-                                 if k.startswith("return_gamma") and not k.endswith("sem"))
+                rets = "  ".join(
+                    f"g={k.split('_')[-1]}: {v:8.3f}"
+                    + (f" +- {r[k + '_sem']:.3f}" if k + "_sem" in r else "")
+                    for k, v in r.items()
+                    if k.startswith("return_gamma") and not k.endswith("sem"))
                 print(f"{env_id:<26} {kind:<9} {label:>6}  ticks {r['ticks']:6.2f}  "
-                      f"success {r['success_rate']:.3f}  {rets}")
+                      f"success {r['success_rate']:.3f}  {rets}  ({r['episodes']} ep.)")
     if args.json:
         out = {"backend": args.backend, "episodes_stochastic": episodes,
                "machine": platform.platform(), "results": figures}
