@@ -76,9 +76,10 @@ Decisions where the reference is silent or where we deliberately differ:
   reference intends; for N <= 21 both are identical).
 * The reference draws the slip outcome even for the "stay" candidate (where every
   outcome is "stay"); we draw nothing there. Random numbers are consumed in a fixed
-  order (at reset the start cells, then the two flicker draws; per tick: robot 0 tie-break/slip, robot 1 tie-break/slip,
-  target move, the two flicker draws), so the same seed and actions give the same
-  episode bitwise, but not the reference's random stream.
+  order (at reset the start cells, then the two flicker draws; per tick: robot 0
+  tie-break and slip, robot 1 tie-break and slip, the target's move, the two flicker
+  draws; a tie-break only on a tie, a slip only for a move), so the same seed and
+  actions give the same episode bitwise, but not the reference's random stream.
 """
 
 from __future__ import annotations
