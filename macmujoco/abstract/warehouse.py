@@ -1,4 +1,9 @@
-"""Warehouse Tool Delivery in the paper's kinematic 2D room (``backend="abstract"``).
+"""Warehouse Tool Delivery with the reference dynamics (``backend="abstract"``).
+
+This backend reproduces the paper authors' code rule for rule (DOMAINS.md, "The
+reference rules, exactly"); the recorded episodes of that code
+(``tests/data/reference_episodes/lockstep_warehouse_v0.6/v0.8``) replay tick for tick
+through it (``tests/test_reference_replay.py``).
 
 A 7 m x 5 m room, x to the east, y to the north: the tool room (x < 3.5 m) with the
 table on its west side, the workshop (x >= 3.5 m) on the east side. Agents:
@@ -7,53 +12,65 @@ not drive). Waypoints (m): workshop spot ``WS`` (6.0, 3.0), tool-room spot ``TR`
 (2.5, 3.5), table spots (0.8, 3.0) for TurtleBot 0 and (1.2, 3.0) for TurtleBot 1.
 Starts: TurtleBot 0 (3.0, 1.5), TurtleBot 1 (3.0, 2.5), Fetch (0.9, 1.8).
 
-TurtleBot macro-actions: 0 Go_to_WS, 1 Go_to_TR, 2 Get_Tool. A TurtleBot drives in a
-straight line at ``turtlebot_speed`` metres per tick (default 0.6) and snaps onto its
-goal in the tick the remaining distance is at most one tick's travel, so a trip of
-``d`` metres takes ``ceil(d / v)`` ticks; TurtleBots do not collide. Go_to_WS and
-Go_to_TR end (succeeded) on arrival; chosen while already there they last one tick
-(at the workshop this is waiting to deliver). Get_Tool drives to the robot's table
-spot and waits there: it ends (succeeded) in the tick the Fetch hands it a tool, or
-(timed_out) after 10 ticks of waiting at the spot (the arrival tick not counted).
+Driving. Every tick a TurtleBot running a macro-action computes its distance to the
+macro-action's waypoint rounded to 0.01 m (NumPy's rounding: ``rint(100 d) / 100``). If
+that is strictly less than the speed ``v`` (``turtlebot_speed``, default 0.6 m per
+tick) it snaps onto the waypoint (it *arrives*); otherwise it moves ``v / d_rounded``
+of the way towards it. So a 4.8 m trip takes 9 ticks at 0.6 (the eighth move leaves
+exactly 0.6 m, which does not snap; the ninth tick snaps from 0 m) and 7 at 0.8.
+TurtleBots do not collide. A TurtleBot remembers the last waypoint it arrived at (its
+*station*; none at reset) until it arrives at another one.
+
+TurtleBot macro-actions: 0 Go_to_WS, 1 Go_to_TR end (succeeded) in the arrival tick;
+chosen while already there they last one tick (the arrival from 0 m). 2 Get_Tool
+drives to the robot's table spot and waits: the arrival tick is the first tick of
+waiting, and without a tool the macro-action times out on the 11th tick of waiting, so
+it lasts ``arrival + 10`` ticks; chosen at the spot it lasts 11 ticks. It also ends in
+the last tick of a Pass_to_T aimed at this robot that finds it waiting (with the tool,
+succeeded; with nothing when the table was empty, failed).
 
 Fetch macro-actions: 0 Wait_T (1 tick), 1 Pass_to_T(0), 2 Pass_to_T(1) (4 ticks),
-3-5 Search_Tool(0-2) (6 ticks). Search_Tool(i) puts tool i on a free waiting spot of
-the table at its last tick (succeeded). If both spots are taken when it starts, the
-Fetch is frozen for the 6 ticks and finds nothing (failed); searching for a tool that
-was already found also takes 6 ticks and finds nothing (failed): each tool exists once.
-Pass_to_T(i) hands the first-found tool on the table (FIFO) to TurtleBot i at its
-last tick if TurtleBot i is then at its table spot running Get_Tool (succeeded);
-otherwise, or with an empty table, it fails and the tool stays. If no TurtleBot is at
-its table spot when Pass_to_T starts (after that tick's TurtleBot moves), the team gets
--10 (in that tick).
+3-5 Search_Tool(0-2) (6 ticks). Search_Tool(k) puts tool k on the table at its last
+tick (succeeded) unless two tools already wait there (the Fetch was frozen, failed) or
+tool k was found before (each tool exists once, failed). Pass_to_T(i) succeeds only if
+TurtleBot i is waiting under Get_Tool at its table spot in the pass's first tick (an
+arrival in that tick counts: it is the first tick of waiting) and is still waiting in
+its last tick (a Get_Tool that times out in that tick, or any later macro-action
+except a Get_Tool re-chosen at the spot, is not waiting). Then it ends TurtleBot i's
+Get_Tool and hands it the first-found tool on the table (FIFO), or nothing if the table
+is empty (no penalty). Otherwise the pass fails with -10 in its last tick.
 
 Human: works through steps 0..3, 18 ticks each; step k + 1 needs tool k (the order 0,
-1, 2 is fixed and observed by no robot). Each tick the human's time in its step grows
-by one; then it takes, from a TurtleBot at the workshop spot, the tool for its next
-step (tool k while on step k, at most one tool ahead, +100 each) and advances to the
-next step once the step's 18 ticks are up and that tool has been received (it may
-take the following tool in the same tick). The episode terminates in the tick the
-last tool (tool 2) is delivered and is truncated at ``horizon`` (150) ticks.
-Rewards: -1 per tick, +100 per delivered tool, -10 per Pass_to_T started with no
-TurtleBot beside the table.
+1, 2 is fixed and observed by no robot). Tool k is taken (+100) while the human is on
+step k, at any time in the step, from a TurtleBot running Go_to_WS that stands at the
+workshop spot after its move (its arrival tick, or a Go_to_WS re-chosen there). Each
+tick, after the robots, the step's clock counts down; once the 18 ticks are up and the
+step's tool has been received the human advances, in the tick the tool arrives if the
+time was already up (after tool 2 it advances to step 3 only in the terminal tick, which a
+TurtleBot ending a macro-action then at the workshop observes). The next tool can be taken from the following tick on (not in
+the tick of the advance: the robots act before the human in a tick). The episode
+terminates in the tick tool 2 is delivered (the last tool; at the earliest tick 36,
+i.e. 37 ticks) and is truncated at ``horizon`` (150) ticks. Rewards: -1 per tick,
++100 per delivered tool, -10 per failed pass.
 
-Tick order: TurtleBots move; the Fetch's macro-action advances (a search or pass
-completing in its last tick); TurtleBots waiting at the table see their Get_Tool end;
-the human's clock, deliveries and progress.
+Tick order: TurtleBot 0 then 1 (move, Get_Tool's clock, a hand-over to the human); the
+Fetch (a search or pass completing in its last tick, which may end a Get_Tool); the
+termination check; the human's clock and advance.
 
-Macro-observations (float32, 0/1 values):
+Macro-observations (float32, 0/1 values, the reference's layout):
 
-* TurtleBot (14): location one-hot(4) ``[workshop spot, tool-room spot, own table spot,
-  in transit]``; the human's current step one-hot(4), all zero unless the robot is in
-  the workshop (x >= 3.5 m); tools it carries, multi-hot(3) by tool index; the number of
-  tools waiting on the table one-hot(3) (0, 1, 2), all zero unless the robot is in the
-  tool room (x < 3.5 m).
-* Fetch (5): the number of tools waiting on the table one-hot(3); then two flags:
-  TurtleBot 0 and TurtleBot 1 at their table spots.
+* TurtleBot (13): its station one-hot(4) ``[workshop, tool room, table, in transit]``
+  (in transit only at reset: every macro-action ends at a station); the human's current
+  step one-hot(4) at the workshop, else zeros; the tools in its basket (3, by tool
+  index); "tools ready" (2): ``[1, 0]`` for one tool waiting on the table, ``[0, 1]``
+  for two, zeros for none; zeros at the workshop. At reset: in transit, the rest zeros.
+* Fetch (4): "tools ready" (2, as above), then TurtleBot 0 and TurtleBot 1 standing
+  exactly on their table spots (whatever they run). Zeros at reset.
 
-Global state (25 values): TurtleBot 0 and 1 positions ``x / 7, y / 5``; per tool a
-one-hot(5) location ``[not found, on the table, carried by TurtleBot 0, by TurtleBot 1,
-delivered]``; the human's step one-hot(4), time in the step / 18, tools received / 3.
+Global state (25 values, this project's own): TurtleBot 0 and 1 positions ``x / 7, y /
+5``; per tool a one-hot(5) location ``[not found, on the table, carried by TurtleBot
+0, by TurtleBot 1, delivered]``; the human's step one-hot(4), ticks spent in the step /
+18 (above 1 while it waits for a late tool), tools received / 3.
 """
 
 from __future__ import annotations
@@ -83,16 +100,25 @@ N_TOOLS = 3
 TABLE_CAPACITY = 2
 SEARCH_TICKS = 6
 PASS_TICKS = 4
+#: Get_Tool times out on the (GET_TOOL_WAIT + 1)-th tick of waiting (arrival tick included)
 GET_TOOL_WAIT = 10
 HUMAN_STEPS = 4
 HUMAN_STEP_TICKS = 18
 TICK_REWARD = -1.0
 DELIVERY_REWARD = 100.0
 FAILED_PASS_PENALTY = -10.0
-#: TurtleBot location classes
+#: TurtleBot location classes (the first four values of its observation)
 AT_WS, AT_TR, AT_TABLE, IN_TRANSIT = range(4)
 #: tool location classes (global state)
 NOT_FOUND, ON_TABLE, CARRIED_0, CARRIED_1, DELIVERED = range(5)
+#: observation sizes and layout (TurtleBot: station 0:4, human step 4:8, basket 8:11,
+#: tools ready 11:13; Fetch: tools ready 0:2, beside the table 2:4)
+TURTLEBOT_OBS_DIM, FETCH_OBS_DIM, STATE_DIM = 13, 4, 25
+OBS_STEP = slice(4, 8)
+OBS_BASKET = slice(8, 11)
+OBS_READY = slice(11, 13)
+FETCH_OBS_READY = slice(0, 2)
+FETCH_OBS_BESIDE = (2, 3)
 
 _S, _F, _R, _T = Status.SUCCEEDED, Status.FAILED, Status.RUNNING, Status.TIMED_OUT
 
@@ -103,32 +129,34 @@ def _frozen(values) -> np.ndarray:
     return v
 
 
+def ready_code(n: int) -> tuple[float, float]:
+    """The reference's "tools ready" pair for ``n`` tools waiting on the table."""
+    return ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))[min(n, TABLE_CAPACITY)]
+
+
 def _fetch_obs_table() -> dict[tuple[int, bool, bool], np.ndarray]:
-    out = {}
-    for n in range(TABLE_CAPACITY + 1):
-        for b0 in (False, True):
-            for b1 in (False, True):
-                v = [0.0] * 5
-                v[n] = 1.0
-                v[3], v[4] = float(b0), float(b1)
-                out[n, b0, b1] = _frozen(v)
-    return out
+    return {(n, b0, b1): _frozen([*ready_code(n), float(b0), float(b1)])
+            for n in range(TABLE_CAPACITY + 1) for b0 in (False, True) for b1 in (False, True)}
 
 
 _FETCH_OBS = _fetch_obs_table()
 
 
 def _turtlebot_obs_table() -> tuple[np.ndarray, ...]:
-    """All TurtleBot observations, indexed by ``(location * 7 + seen) * 8 + carried``:
-    ``seen`` 0-3 is the human's step (in the workshop), 4-6 four plus the number of tools
-    on the table (in the tool room); ``carried`` a bit mask of the tools carried."""
+    """All TurtleBot observations, indexed by ``(location * 7 + seen) * 8 + carried``
+    (:func:`turtlebot_obs_index`): ``seen`` 0-3 is the human's step (at the workshop),
+    4-6 four plus the number of tools on the table (elsewhere); ``carried`` a bit mask
+    of the tools in the basket."""
     out = []
     for loc in range(4):
         for seen in range(7):
             for carried in range(8):
-                v = [0.0] * 14
+                v = [0.0] * TURTLEBOT_OBS_DIM
                 v[loc] = 1.0
-                v[4 + seen if seen < 4 else 11 + seen - 4] = 1.0
+                if seen < HUMAN_STEPS:
+                    v[4 + seen] = 1.0
+                else:
+                    v[11], v[12] = ready_code(seen - HUMAN_STEPS)
                 for k in range(N_TOOLS):
                     if carried >> k & 1:
                         v[8 + k] = 1.0
@@ -139,8 +167,20 @@ def _turtlebot_obs_table() -> tuple[np.ndarray, ...]:
 _TURTLEBOT_OBS = _turtlebot_obs_table()
 
 
+def turtlebot_obs_index(loc: int, human_step: int, n_ready: int, carried: int) -> int:
+    """Index into the TurtleBot observation table: the human's step is seen only at the
+    workshop (``loc == AT_WS``), the tools ready only elsewhere."""
+    seen = human_step if loc == AT_WS else HUMAN_STEPS + min(n_ready, TABLE_CAPACITY)
+    return (loc * 7 + seen) * 8 + carried
+
+
+def round_cm(d: float) -> float:
+    """``d`` rounded to 0.01 as NumPy rounds (``rint(100 d) / 100``), as the reference."""
+    return round(d * 100.0) / 100.0
+
+
 class AbstractWarehouseEnv(MacroEnv):
-    """Warehouse Tool Delivery of the paper (see the module docstring).
+    """Warehouse Tool Delivery with the reference dynamics (see the module docstring).
 
     Args:
         turtlebot_speed: TurtleBot speed in metres per tick (0 < v <= 10).
@@ -166,7 +206,10 @@ class AbstractWarehouseEnv(MacroEnv):
                 "in (0, 10]")
         self.turtlebot_speed = float(turtlebot_speed)
         self.possible_agents = ["turtlebot_0", "turtlebot_1", "fetch"]
-        self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)], [14, 14, 5], 25)
+        self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)],
+                    [TURTLEBOT_OBS_DIM, TURTLEBOT_OBS_DIM, FETCH_OBS_DIM], STATE_DIM)
+        # per TurtleBot: the waypoint of each macro-action and the station it gives
+        self._goals = [((WS, AT_WS), (TR, AT_TR), (TABLE_SPOTS[i], AT_TABLE)) for i in (0, 1)]
         self._world_reset(np.random.default_rng(0))
 
     # ------------------------------------------------------------- world state
@@ -175,31 +218,39 @@ class AbstractWarehouseEnv(MacroEnv):
         self._tx = [TURTLEBOT_STARTS[0][0], TURTLEBOT_STARTS[1][0]]
         self._ty = [TURTLEBOT_STARTS[0][1], TURTLEBOT_STARTS[1][1]]
         self._heading = [0.0, 0.0]
-        self._loc = [IN_TRANSIT, IN_TRANSIT]
-        self._carry: list[list[int]] = [[], []]
-        self._waited = [0, 0]  # ticks waited at the table under Get_Tool
-        self._got = [False, False]  # received a tool in this tick
+        self._station = [IN_TRANSIT, IN_TRANSIT]  # last waypoint arrived at
+        self._basket = [0, 0]  # bit mask of the tools carried
+        self._wait = [0, 0]  # ticks waited at the table under Get_Tool (arrival included)
         self._table: list[int] = []  # FIFO of found tools on the table
-        self._found = [False] * N_TOOLS
-        self._delivered = 0  # tools the human has received (in order)
+        self._found = 0  # bit mask of the tools found so far
         self._h_step = 0
-        self._h_time = 0
+        self._h_left = HUMAN_STEP_TICKS  # ticks left in the human's step (<= 0: waiting)
+        self._h_got = False  # the current step's tool has been received
         self._f_left = 0  # ticks left of the Fetch's macro-action
         self._f_void = ""  # why the running search finds nothing ("" if it will find)
+        self._f_ok = False  # the running pass found its TurtleBot waiting at its start
 
-    def _beside_table(self, i: int) -> bool:
-        return self._loc[i] == AT_TABLE
+    @property
+    def _delivered(self) -> int:
+        return self._h_step + self._h_got
+
+    def location(self, i: int) -> int:
+        """TurtleBot ``i``'s location class: its station while it stands exactly on that
+        waypoint, else IN_TRANSIT."""
+        st = self._station[i]
+        if st == IN_TRANSIT:
+            return st
+        (gx, gy), _ = self._goals[i][st]
+        return st if (self._tx[i], self._ty[i]) == (gx, gy) else IN_TRANSIT
 
     def _observe(self, i: int) -> np.ndarray:
         if i == 2:
-            return _FETCH_OBS[len(self._table), self._loc[0] == AT_TABLE,
-                              self._loc[1] == AT_TABLE]
-        seen = (self._h_step if self._tx[i] >= TOOL_ROOM_X
-                else HUMAN_STEPS + len(self._table))
-        carried = 0
-        for k in self._carry[i]:
-            carried |= 1 << k
-        return _TURTLEBOT_OBS[(self._loc[i] * 7 + seen) * 8 + carried]
+            s0, s1 = TABLE_SPOTS
+            return _FETCH_OBS[len(self._table),
+                              self._tx[0] == s0[0] and self._ty[0] == s0[1],
+                              self._tx[1] == s1[0] and self._ty[1] == s1[1]]
+        return _TURTLEBOT_OBS[turtlebot_obs_index(self._station[i], self._h_step,
+                                                  len(self._table), self._basket[i])]
 
     def tool_locations(self) -> list[int]:
         """Per tool its location class (NOT_FOUND, ON_TABLE, CARRIED_0/1, DELIVERED)."""
@@ -207,20 +258,21 @@ class AbstractWarehouseEnv(MacroEnv):
         for k in self._table:
             loc[k] = ON_TABLE
         for i in (0, 1):
-            for k in self._carry[i]:
-                loc[k] = CARRIED_0 + i
+            for k in range(N_TOOLS):
+                if self._basket[i] >> k & 1:
+                    loc[k] = CARRIED_0 + i
         for k in range(self._delivered):
             loc[k] = DELIVERED
         return loc
 
     def _global_state(self) -> np.ndarray:
-        s = np.zeros(25, np.float32)
+        s = np.zeros(STATE_DIM, np.float32)
         s[0:4] = (self._tx[0] / ROOM[0], self._ty[0] / ROOM[1],
                   self._tx[1] / ROOM[0], self._ty[1] / ROOM[1])
         for k, where in enumerate(self.tool_locations()):
             s[4 + 5 * k + where] = 1.0
         s[19 + self._h_step] = 1.0
-        s[23] = self._h_time / HUMAN_STEP_TICKS
+        s[23] = (HUMAN_STEP_TICKS - self._h_left) / HUMAN_STEP_TICKS
         s[24] = self._delivered / N_TOOLS
         return s
 
@@ -228,153 +280,124 @@ class AbstractWarehouseEnv(MacroEnv):
         """Readable world state (positions in metres), for tests and tools."""
         return {
             "turtlebots": [(self._tx[i], self._ty[i]) for i in (0, 1)],
-            "locations": list(self._loc),
-            "carrying": [list(c) for c in self._carry],
+            "locations": [self.location(i) for i in (0, 1)],
+            "stations": list(self._station),
+            "carrying": [[k for k in range(N_TOOLS) if self._basket[i] >> k & 1]
+                         for i in (0, 1)],
+            "waiting": list(self._wait),
             "table": list(self._table),
-            "found": list(self._found),
+            "found": [bool(self._found >> k & 1) for k in range(N_TOOLS)],
             "delivered": self._delivered,
             "human_step": self._h_step,
-            "human_time": self._h_time,
+            "human_time": HUMAN_STEP_TICKS - self._h_left,
         }
 
     # ------------------------------------------------------------------ step
-    def _drive(self, i: int, gx: float, gy: float, arrive_loc: int) -> bool:
-        """Move TurtleBot i one tick towards (gx, gy); True once it is there."""
-        x, y = self._tx[i], self._ty[i]
-        dx, dy = gx - x, gy - y
-        if dx == 0.0 and dy == 0.0:
-            self._loc[i] = arrive_loc
-            return True
-        d = math.hypot(dx, dy)
-        self._heading[i] = math.atan2(dy, dx)
-        v = self.turtlebot_speed
-        if d <= v + 1e-9:
-            self._tx[i], self._ty[i] = gx, gy
-            self._loc[i] = arrive_loc
-            return True
-        self._tx[i], self._ty[i] = x + dx * (v / d), y + dy * (v / d)
-        self._loc[i] = IN_TRANSIT
-        return False
-
     def _world_step(self, chosen: list[int | None]) -> float:
         cur = self._cur_mac
         done, status, reason = self._mac_done, self._mac_status, self._mac_reason
         reward = TICK_REWARD
-        # 1. TurtleBots move
+        v = self.turtlebot_speed
+        # 1. TurtleBots, 0 then 1
         for i in (0, 1):
             a = cur[i]
-            self._got[i] = False
-            if a == GO_TO_WS:
-                if self._drive(i, WS[0], WS[1], AT_WS):
-                    done[i], status[i], reason[i] = True, _S, "at the workshop spot"
+            (gx, gy), st = self._goals[i][a]
+            x, y = self._tx[i], self._ty[i]
+            dx, dy = gx - x, gy - y
+            d = round(math.sqrt(dx * dx + dy * dy) * 100.0) / 100.0
+            if d < v:  # arrive
+                self._tx[i], self._ty[i] = gx, gy
+                self._station[i] = st
+                if a != GET_TOOL:
+                    done[i], status[i] = True, _S
+                    reason[i] = "at the workshop spot" if a == GO_TO_WS else "at the tool-room spot"
                 else:
-                    done[i], status[i], reason[i] = False, _R, "driving to the workshop"
-            elif a == GO_TO_TR:
-                if self._drive(i, TR[0], TR[1], AT_TR):
-                    done[i], status[i], reason[i] = True, _S, "at the tool-room spot"
-                else:
-                    done[i], status[i], reason[i] = False, _R, "driving to the tool room"
-            else:  # Get_Tool
-                if chosen[i] is not None:
-                    self._waited[i] = 0
-                if self._loc[i] == AT_TABLE:  # at its spot since the last tick: wait
-                    self._waited[i] += 1
-                    done[i], status[i], reason[i] = False, _R, "waiting at the table"
-                else:
-                    spot = TABLE_SPOTS[i]
-                    self._drive(i, spot[0], spot[1], AT_TABLE)
-                    done[i], status[i], reason[i] = False, _R, (
-                        "arrived at the table" if self._loc[i] == AT_TABLE
-                        else "driving to the table")
+                    w = self._wait[i] = self._wait[i] + 1
+                    if w > GET_TOOL_WAIT:
+                        self._wait[i] = 0
+                        done[i], status[i] = True, _T
+                        reason[i] = f"no tool after {GET_TOOL_WAIT + 1} ticks of waiting"
+                    else:
+                        done[i], status[i], reason[i] = False, _R, "waiting at the table"
+            else:
+                f = v / d
+                self._tx[i], self._ty[i] = x + f * dx, y + f * dy
+                self._heading[i] = math.atan2(dy, dx)
+                self._wait[i] = 0
+                done[i], status[i] = False, _R
+                reason[i] = ("driving to the workshop", "driving to the tool room",
+                             "driving to the table")[a]
+            # a hand-over to the human: Go_to_WS at the workshop spot
+            if a == GO_TO_WS and st == self._station[i] and not self._h_got:
+                need = 1 << self._h_step
+                if self._basket[i] & need:
+                    self._basket[i] &= ~need
+                    self._h_got = True
+                    reward += DELIVERY_REWARD
+                    reason[i] = f"handed tool {self._h_step} to the human"
         # 2. the Fetch
         reward += self._fetch_tick(chosen[2])
-        # 3. Get_Tool terminations
-        for i in (0, 1):
-            if cur[i] == GET_TOOL:
-                if self._got[i]:
-                    done[i], status[i], reason[i] = True, _S, "received a tool"
-                elif self._waited[i] >= GET_TOOL_WAIT:
-                    done[i], status[i], reason[i] = (
-                        True, _T, f"no tool after {GET_TOOL_WAIT} ticks of waiting")
-        # 4. the human
-        reward += self._human_tick()
+        # 3. the task ends with the last tool
+        if self._h_got and self._h_step == N_TOOLS - 1:
+            self._terminated = True
+        # 4. the human's clock
+        self._h_left -= 1
+        if self._h_left <= 0 and self._h_got:  # (step 3 only in the terminal tick)
+            self._h_step += 1
+            self._h_left = HUMAN_STEP_TICKS
+            self._h_got = False
         return reward
 
     def _fetch_tick(self, new: int | None) -> float:
         a = self._cur_mac[2]
-        penalty = 0.0
+        done, status, reason = self._mac_done, self._mac_status, self._mac_reason
         if new is not None:
             if a == WAIT_T:
-                self._f_left = 1
-            elif a in (PASS_0, PASS_1):
-                self._f_left = PASS_TICKS
-                if self._loc[0] != AT_TABLE and self._loc[1] != AT_TABLE:
-                    penalty = FAILED_PASS_PENALTY
-            else:
-                self._f_left = SEARCH_TICKS
-                k = a - SEARCH_0
-                if len(self._table) >= TABLE_CAPACITY:
-                    self._f_void = "table full: frozen"
-                elif self._found[k]:
-                    self._f_void = f"tool {k} was already found"
-                else:
-                    self._f_void = ""
+                done[2], status[2], reason[2] = True, _S, "waited"
+                return 0.0
+            if a == PASS_0 or a == PASS_1:
+                t = a - PASS_0
+                self._f_left = PASS_TICKS - 1
+                self._f_ok = self._station[t] == AT_TABLE and self._wait[t] >= 1
+                done[2], status[2] = False, _R
+                reason[2] = "passing a tool" if self._f_ok else \
+                    f"passing: turtlebot_{t} was not waiting at the start"
+                return 0.0
+            self._f_left = SEARCH_TICKS - 1
+            done[2], status[2], reason[2] = False, _R, "searching"
+            return 0.0
         self._f_left -= 1
-        i = 2
         if self._f_left > 0:
-            self._mac_done[i], self._mac_status[i] = False, _R
-            self._mac_reason[i] = (
-                "waiting" if a == WAIT_T else
-                "passing a tool" if a in (PASS_0, PASS_1) else
-                self._f_void or "searching")
-            return penalty
-        self._mac_done[i] = True
-        if a == WAIT_T:
-            self._mac_status[i], self._mac_reason[i] = _S, "waited"
-        elif a in (PASS_0, PASS_1):
+            return 0.0
+        done[2] = True
+        if a == PASS_0 or a == PASS_1:
             t = a - PASS_0
-            if not self._table:
-                self._mac_status[i], self._mac_reason[i] = _F, "no tool on the table"
-            elif self._loc[t] == AT_TABLE and self._cur_mac[t] == GET_TOOL \
-                    and not self._mac_done[t]:
-                self._carry[t].append(self._table.pop(0))
-                self._got[t] = True
-                self._mac_status[i] = _S
-                self._mac_reason[i] = f"passed a tool to turtlebot_{t}"
-            else:
-                self._mac_status[i] = _F
-                self._mac_reason[i] = f"turtlebot_{t} is not waiting at the table"
+            if self._f_ok and self._wait[t] >= 1:
+                self._wait[t] = 0
+                self._mac_done[t] = True
+                if self._table:
+                    k = self._table.pop(0)
+                    self._basket[t] |= 1 << k
+                    status[2], reason[2] = _S, f"passed tool {k} to turtlebot_{t}"
+                    self._mac_status[t], self._mac_reason[t] = _S, f"received tool {k}"
+                else:
+                    status[2], reason[2] = _F, "no tool on the table"
+                    self._mac_status[t] = _F
+                    self._mac_reason[t] = "the Fetch passed from an empty table"
+                return 0.0
+            status[2] = _F
+            reason[2] = f"turtlebot_{t} was not waiting at the table"
+            return FAILED_PASS_PENALTY
+        k = a - SEARCH_0
+        if len(self._table) >= TABLE_CAPACITY:
+            status[2], reason[2] = _F, "table full: frozen"
+        elif self._found >> k & 1:
+            status[2], reason[2] = _F, f"tool {k} was already found"
         else:
-            k = a - SEARCH_0
-            if self._f_void:
-                self._mac_status[i], self._mac_reason[i] = _F, self._f_void
-            else:
-                self._found[k] = True
-                self._table.append(k)
-                self._mac_status[i], self._mac_reason[i] = _S, f"found tool {k}"
-        return penalty
-
-    def _human_tick(self) -> float:
-        reward = 0.0
-        self._h_time += 1
-        while True:
-            if self._delivered == self._h_step and self._delivered < N_TOOLS:
-                need = self._delivered
-                for i in (0, 1):
-                    if self._loc[i] == AT_WS and need in self._carry[i]:
-                        self._carry[i].remove(need)
-                        self._delivered += 1
-                        reward += DELIVERY_REWARD
-                        break
-            if (self._h_time >= HUMAN_STEP_TICKS and self._delivered > self._h_step
-                    and self._h_step < HUMAN_STEPS - 1):
-                self._h_step += 1
-                self._h_time = 0
-                continue
-            break
-        if self._delivered == N_TOOLS:
-            self._terminated = True
-        return reward
+            self._found |= 1 << k
+            self._table.append(k)
+            status[2], reason[2] = _S, f"found tool {k}"
+        return 0.0
 
     # ---------------------------------------------------------------- render
     def _render_frame(self) -> np.ndarray:
@@ -392,18 +415,20 @@ class AbstractWarehouseEnv(MacroEnv):
         c.disk(*FETCH_POSITION, 0.3, ROBOT_COLORS[2])
         # the human and its progress: one bar segment per step
         c.disk(6.5, 3.9, 0.28, (240, 170, 120))
+        spent = HUMAN_STEP_TICKS - self._h_left
         for s in range(HUMAN_STEPS):
             x0 = 4.2 + 0.65 * s
             c.rect(x0, 4.55, x0 + 0.6, 4.8, (200, 200, 200))
             frac = 1.0 if s < self._h_step else (
-                min(1.0, self._h_time / HUMAN_STEP_TICKS) if s == self._h_step else 0.0)
+                min(1.0, spent / HUMAN_STEP_TICKS) if s == self._h_step else 0.0)
             if frac > 0:
                 c.rect(x0, 4.55, x0 + 0.6 * frac, 4.8, (60, 160, 60))
         for k in range(self._delivered):
             c.rect(5.6 + 0.35 * k, 4.0, 5.85 + 0.35 * k, 4.25, tool_colors[k])
         for i in (0, 1):
             c.robot(self._tx[i], self._ty[i], self._heading[i], 0.22, ROBOT_COLORS[i])
-            for j, k in enumerate(self._carry[i]):
+            carried = [k for k in range(N_TOOLS) if self._basket[i] >> k & 1]
+            for j, k in enumerate(carried):
                 x0 = self._tx[i] - 0.2 + 0.15 * j
                 c.rect(x0, self._ty[i] - 0.42, x0 + 0.12, self._ty[i] - 0.3, tool_colors[k])
         c.rect(0, 0, ROOM[0], 0.03, BLACK)
