@@ -1,40 +1,62 @@
 """Warehouse Tool Delivery in MuJoCo physics (``macmujoco.make("WarehouseToolDelivery-v0")``).
 
 Two TurtleBots, a Fetch beside a tool table, three tools and a kinematic human in a
-7 m x 5 m room (:mod:`macmujoco.envs.warehouse_scene`). Agents, action indices,
-observation and global-state encodings, rewards and ``infos`` are those of the abstract
-backend (:mod:`macmujoco.abstract.warehouse`, whose encoding tables are reused here),
-so one policy runs on both.
+7 m x 5 m room (:mod:`macmujoco.envs.warehouse_scene`). Agents, action indices, the
+observation encodings (the reference's 13 values per TurtleBot and 4 for the Fetch),
+the global state, rewards and ``infos`` are those of the abstract backend
+(:mod:`macmujoco.abstract.warehouse`, whose encoding tables are reused here), so one
+policy runs on both.
 
 Macro-actions (controllers at ``control_period``):
 
 * TurtleBot 0 Go_to_WS, 1 Go_to_TR: drive along the robot's lane to its workshop /
   tool-room slot (:mod:`warehouse_nav`); SUCCEEDED on arrival (chosen while already
-  there: at least the tick it takes, i.e. waiting). 2 Get_Tool: drive to its table spot
-  and wait; SUCCEEDED in the tick a tool comes to rest in its basket (physics: the
-  tool's origin inside the basket, touching a basket geom, free of the Fetch's pads and
-  slower than 0.05 m/s), TIMED_OUT after 10 ticks of waiting (the arrival tick not
-  counted).
+  there: one tick, i.e. waiting). 2 Get_Tool: drive to its table spot and wait;
+  SUCCEEDED in the tick a tool comes to rest in its basket (physics: the tool's origin
+  inside the basket, touching a basket geom, free of the Fetch's pads and slower than
+  0.05 m/s), TIMED_OUT in the 10th tick after the arrival tick, so 11 ticks when chosen
+  at the spot (the reference's count, the arrival tick being the first tick of waiting);
+  FAILED when a pass from an empty table ends it (below).
 * Fetch 0 Wait_T (1 tick). 3-5 Search_Tool(k): head scan, then grasp tool k at its
   storage spot and place it on a free waiting spot; if both waiting spots are occupied
   (physics: a tool resting on each) the Fetch is frozen for 6 ticks (FAILED); a tool
   that is no longer at its storage spot was already found (6 ticks, FAILED).
-  1-2 Pass_to_T(i): grasp the first-found waiting tool (FIFO) and place it into
-  TurtleBot i's basket; if TurtleBot i is not beside the table when it starts, the Fetch
-  holds for 4 ticks and FAILS; -10 when no TurtleBot is beside the table at the start.
+  1-2 Pass_to_T(i), the reference's rule carried over: TurtleBot i must be *waiting*
+  (running Get_Tool and standing at its table spot) when the pass starts, else the
+  Fetch holds for 4 ticks and the pass FAILS with -10 in its last tick. With TurtleBot i
+  waiting and an empty table the Fetch holds 4 ticks and then ends that Get_Tool with
+  nothing (no penalty; -10 if the Get_Tool has timed out by then). Otherwise the arm
+  grasps the first-found waiting tool (FIFO) and places it into the basket; a pass that
+  ends without the tool resting there (the TurtleBot left, the grasp failed) costs -10
+  in its last tick.
 * Durations (scripted policy, ``python -m eval.bench.warehouse_speed``): Search_Tool 6
   ticks, Pass_to_T(0) 4, Pass_to_T(1) 5; Go_to_WS from the table 10-12 ticks at 0.6 m/s
-  (8-10 at 0.8); the paper's abstract model: 6, 4 and ceil(distance / v).
-* The penalty rule is the abstract backend's: -10 when no TurtleBot (neither) is beside
-  the table as the pass starts.
+  (8-10 at 0.8). The reference's are 6, 4 and its rounded straight-line trips.
 * "Beside the table" / "at a spot": the robot's centre within 0.1 m of its spot and
   slower than 0.2 m/s (standing, below 0.05 m/s, to be handed a tool or to hand one
   over).
 
-The human (:mod:`warehouse_human`) takes the tool it needs from a basket at the workshop
-with its mocap hand through a contact-gated weld (+100 the moment it grips it) and
-advances by the abstract rule; the episode terminates at the end of the tick the third
-tool is received; truncation at ``horizon`` (150) ticks. Rewards: -1 per tick.
+The human (:mod:`warehouse_human`) takes the tool it needs from the basket of a
+TurtleBot standing in its workshop slot whose macro-action is Go_to_WS (running, or
+the last one it ran: a Go_to_WS ends on arrival and is chosen again to wait, as in the
+reference), with its mocap hand through a contact-gated weld (+100 the moment it grips
+it), and advances by the reference rule (the step's 18 ticks are up and its tool is
+received); the next tool can only be gripped in a later tick than the advance (the
+advance is decided at the tick's end, the hand needs the following control periods).
+The episode terminates at the end of the tick the third tool is received; truncation
+at ``horizon`` (150) ticks. Rewards: -1 per tick.
+
+Where physics and the reference differ, and why:
+
+* Travel times are real driving times (lanes, turns, braking, yielding), not the
+  reference's rounded straight-line steps of ``v`` metres.
+* A pass needs TurtleBot i standing at its spot when the pass *starts* (the start of
+  the tick): a robot arriving during that tick is not yet there for the arm, whereas
+  the reference counts an arrival in the pass's first tick as waiting.
+* A pass ends when the tool rests in the basket (4-6 ticks), not after exactly 4.
+* Observations are those of the robot's physical location when its macro-action ends:
+  "in transit" also after a macro-action that failed away from its spot (the
+  reference's macro-actions always end at a waypoint).
 
 Randomness: ``reset(seed)`` places each tool up to 1 cm / 0.08 rad off its storage
 spot (uniform); everything else is deterministic physics.
@@ -62,6 +84,7 @@ from macmujoco.abstract.warehouse import (
     DELIVERY_REWARD,
     FAILED_PASS_PENALTY,
     FETCH_ACTIONS,
+    FETCH_OBS_DIM,
     GET_TOOL,
     GET_TOOL_WAIT,
     GO_TO_WS,
@@ -73,11 +96,13 @@ from macmujoco.abstract.warehouse import (
     PASS_TICKS,
     SEARCH_0,
     SEARCH_TICKS,
+    STATE_DIM,
     TABLE_CAPACITY,
     TICK_REWARD,
-    TOOL_ROOM_X,
     TURTLEBOT_ACTIONS,
+    TURTLEBOT_OBS_DIM,
     WAIT_T,
+    turtlebot_obs_index,
 )
 from macmujoco.controllers.base import Controller
 from macmujoco.envs.base import MacroEnv, check_choice
@@ -178,7 +203,8 @@ class WarehouseEnv(MacroEnv):
                                        decision_tick=decision_tick)
         self.layout = layout()
         self.possible_agents = ["turtlebot_0", "turtlebot_1", "fetch"]
-        self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)], [14, 14, 5], 25)
+        self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)],
+                    [TURTLEBOT_OBS_DIM, TURTLEBOT_OBS_DIM, FETCH_OBS_DIM], STATE_DIM)
         self._index_scene()
         self.human = Human(self.sim)
         self.human.offers = self._offer
@@ -314,11 +340,12 @@ class WarehouseEnv(MacroEnv):
         return out
 
     def _offer(self, k: int) -> tuple[int, np.ndarray] | None:
-        """For the human: (TurtleBot index, tool k's position) when a TurtleBot stands in
-        its workshop slot with tool k resting in its basket."""
+        """For the human: (TurtleBot index, tool k's position) when a TurtleBot whose
+        macro-action is Go_to_WS stands in its workshop slot with tool k resting in its
+        basket."""
         for i in (0, 1):
-            if self._speed(i) < STILL_SPEED and self.location(i) == AT_WS \
-                    and self.tool_in_basket(i, k):
+            if self._cur_mac[i] == GO_TO_WS and self._speed(i) < STILL_SPEED \
+                    and self.location(i) == AT_WS and self.tool_in_basket(i, k):
                 return i, self.tool_position(k)
         return None
 
@@ -361,8 +388,8 @@ class WarehouseEnv(MacroEnv):
         self._table: list[int] = []  # FIFO of found tools on the waiting spots
         self._waited = [0, 0]
         self._basket_count = [0, 0]
-        self._penalty = 0.0
         self._booked: Controller | None = None
+        self._pass: tuple[int, str] | None = None  # running pass: (TurtleBot, kind)
 
     def _teammate(self, i: int):
         other = 1 - i
@@ -395,13 +422,14 @@ class WarehouseEnv(MacroEnv):
             return Hold(f, 1, Status.SUCCEEDED, "waited")
         if a in (PASS_0, PASS_1):
             t = a - PASS_0
-            if self.location(0) != AT_TABLE and self.location(1) != AT_TABLE:
-                self._penalty += FAILED_PASS_PENALTY
-            if not self._table:
-                return Hold(f, PASS_TICKS, Status.FAILED, "no tool on the table")
-            if self.location(t) != AT_TABLE:
+            if not self._waiting(t):
+                self._pass = (t, "not waiting")
                 return Hold(f, PASS_TICKS, Status.FAILED,
-                            f"turtlebot_{t} is not waiting at the table")
+                            f"turtlebot_{t} was not waiting at the table")
+            if not self._table:
+                self._pass = (t, "empty")
+                return Hold(f, PASS_TICKS, Status.FAILED, "no tool on the table")
+            self._pass = (t, "tool")
             k = self._table[0]  # the first-found tool
             occupied = self.waiting_occupied()
             spot = occupied.index(k) if k in occupied else 0
@@ -423,9 +451,13 @@ class WarehouseEnv(MacroEnv):
         return SearchTool(f, TOOL_PREFIXES[k], np.array([wx, wy, self.layout.rest_height(k)]),
                           scan=self.search_scan, speed_scale=self.arm_speed)
 
+    def _waiting(self, t: int) -> bool:
+        """TurtleBot t runs Get_Tool and stands at its table spot."""
+        c = self._ctrl[t]
+        return isinstance(c, GetTool) and not c.done and self.location(t) == AT_TABLE
+
     def _world_step(self, chosen: list[int | None]) -> float:
         ctrl, sim = self._ctrl, self.sim
-        self._penalty = 0.0
         for i, a in enumerate(chosen):
             if a is None:
                 continue
@@ -434,7 +466,7 @@ class WarehouseEnv(MacroEnv):
             ctrl[i].start(sim)
         self.human.events = []
         sim.run_tick(ctrl)
-        reward = TICK_REWARD + self._penalty
+        reward = TICK_REWARD
         # Get_Tool: 10 ticks of waiting at the spot (a tool landing in the basket ends
         # it inside the tick, see GetTool)
         for i in (0, 1):
@@ -449,7 +481,7 @@ class WarehouseEnv(MacroEnv):
         # the Fetch's bookkeeping: found tools join the FIFO, passed ones leave it
         f = ctrl[2]
         if f is not None and f.done and f is not self._booked:
-            self._book_fetch(f)
+            reward += self._book_fetch(f)
         # the human
         deliveries = len(self.human.events)
         reward += DELIVERY_REWARD * deliveries
@@ -463,7 +495,9 @@ class WarehouseEnv(MacroEnv):
             self._mac_reason[i] = c.reason
         return reward
 
-    def _book_fetch(self, f: Controller) -> None:
+    def _book_fetch(self, f: Controller) -> float:
+        """A Fetch macro-action ended: found tools join the FIFO, passed ones leave it; a
+        pass settles (ends a waiting Get_Tool, or -10). Returns the penalty."""
         self._booked = f
         if isinstance(f, SearchTool):
             k = TOOL_PREFIXES.index(f.obj)
@@ -473,23 +507,31 @@ class WarehouseEnv(MacroEnv):
             k = TOOL_PREFIXES.index(f.obj)
             if k in self._table and k not in self.waiting_occupied():
                 self._table.remove(k)
+        if self._pass is None or f.status is Status.RUNNING:
+            return 0.0
+        t, kind = self._pass
+        self._pass = None
+        if kind == "empty" and self._waiting(t):
+            self._ctrl[t].finish(Status.FAILED, "the Fetch passed from an empty table")
+            return 0.0
+        if kind == "tool" and f.status is Status.SUCCEEDED:
+            return 0.0
+        return FAILED_PASS_PENALTY
 
     # ------------------------------------------------------------ observations
     def _observe(self, i: int) -> np.ndarray:
+        n = len(self._table)
         if i == 2:
-            return _FETCH_OBS[min(len(self._table), TABLE_CAPACITY),
+            return _FETCH_OBS[min(n, TABLE_CAPACITY),
                               self.location(0) == AT_TABLE, self.location(1) == AT_TABLE]
-        loc = self.location(i)
-        x = self.turtlebots[i].pose()[0]
-        seen = self.human.step if x >= TOOL_ROOM_X else HUMAN_STEPS + min(len(self._table),
-                                                                          TABLE_CAPACITY)
         carried = 0
         for k in self.carried(i):
             carried |= 1 << k
-        return _TURTLEBOT_OBS[(loc * 7 + seen) * 8 + carried]
+        return _TURTLEBOT_OBS[turtlebot_obs_index(self.location(i), self.human.step, n,
+                                                  carried)]
 
     def _global_state(self) -> np.ndarray:
-        s = np.zeros(25, np.float32)
+        s = np.zeros(STATE_DIM, np.float32)
         (x0, y0, _), (x1, y1, _) = self.turtlebots[0].pose(), self.turtlebots[1].pose()
         s[0:4] = (x0 / ROOM[0], y0 / ROOM[1], x1 / ROOM[0], y1 / ROOM[1])
         for k, where in enumerate(self.tool_locations()):
