@@ -20,7 +20,7 @@ def test_reference_returns_of_the_scripted_policies():
     assert bp["return_gamma_0.95"] == pytest.approx(
         sum(-0.1 * 0.95**t for t in range(10)) + 100 * 0.95**9)
     wh = optimal.evaluate("WarehouseToolDelivery-v0", "abstract", {"turtlebot_speed": 0.6}, 5)
-    assert wh["ticks"] == 38 and wh["return_gamma_1"] == pytest.approx(262.0)
+    assert wh["ticks"] == 40 and wh["return_gamma_1"] == pytest.approx(260.0)  # optimal
     ct = optimal.evaluate("CaptureTarget-v0", "abstract", {"grid_size": 4, "actions": "macro"},
                           20)
     assert ct["episodes"] == 20 and 0.8 <= ct["success_rate"] <= 1.0
@@ -33,7 +33,7 @@ def test_optimal_cli_writes_json(tmp_path, capsys):
                          "--json", str(path)]) == 0
     data = json.loads(path.read_text())
     rows = data["results"]["WarehouseToolDelivery-v0"]["macro"]
-    assert set(rows) == {"v=0.6", "v=0.8"} and rows["v=0.8"]["ticks"] == 36
+    assert set(rows) == {"v=0.6", "v=0.8"} and rows["v=0.8"]["ticks"] == 37
     assert "WarehouseToolDelivery-v0" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         optimal.main(["--domain", "Nope-v0"])

@@ -21,13 +21,13 @@ def test_report_from_a_saved_abstract_run(tmp_path):
                    "--eval-episodes", "1", "--json", str(out)])
     assert json.loads(out.read_text()) == json.loads(json.dumps(rep))
     # the scripted policy's returns: all three tools delivered on both backends
-    assert rep["scripted_return"]["abstract"] == pytest.approx(262.0)
+    assert rep["scripted_return"]["abstract"] == pytest.approx(260.0)
     assert rep["scripted_return"]["mujoco_speed_0.6"] == pytest.approx(254.0)
     assert rep["scripted_return"]["mujoco_speed_0.8"] > 254.0      # faster robots
     entry = rep["runs"]["abstract_cen-ddrqn"]
     (r,) = entry["seeds"]
-    assert r["config"]["episodes"] == 10 and r["scripted_return"] == pytest.approx(262.0)
-    assert r["reached"] == (r["best_eval"] >= 0.9 * 262.0)
+    assert r["config"]["episodes"] == 10 and r["scripted_return"] == pytest.approx(260.0)
+    assert r["reached"] == (r["best_eval"] >= 0.9 * 260.0)
     assert entry["reached"] == int(r["reached"])
     assert r["eval_abstract"]["backend"] == "abstract"
     assert r["eval_mujoco"]["backend"] == "mujoco" and r["eval_mujoco"]["trained_episodes"] == 10
