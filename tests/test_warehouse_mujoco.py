@@ -71,7 +71,7 @@ def test_search_then_pass_into_a_basket(env):
             break
         out = env.step(_acts(GO_TO_TR, GET_TOOL, WAIT_T))
     assert env.location(1) == AT_TABLE
-    assert out[0]["fetch"][4] == 1.0  # the Fetch sees TurtleBot 1 beside the table
+    assert out[0]["fetch"][3] == 1.0  # the Fetch sees TurtleBot 1 beside the table
     ticks = 0
     reward = 0.0
     received = []  # TurtleBot 1's Get_Tool endings
@@ -104,27 +104,45 @@ def test_search_then_pass_into_a_basket(env):
 
 def test_failed_pass_penalty_and_the_tool_stays(env):
     env.reset(seed=0)
-    # nothing on the table and nobody beside it: -10 in the tick the pass starts
-    obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GO_TO_TR, PASS_0))
-    assert rew["fetch"] == -11.0
-    assert not infos["fetch"]["mac_done"]
-    rewards = [rew["fetch"]]
-    for _ in range(3):
+    # nobody waiting at the table (and nothing on it): -10 in the pass's last tick
+    rewards = []
+    for _ in range(4):
         obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GO_TO_TR, PASS_0))
         rewards.append(rew["fetch"])
-    assert rewards[1:] == [-1.0, -1.0, -1.0]
+    assert rewards == [-1.0, -1.0, -1.0, -11.0]
     assert infos["fetch"]["mac_done"] and infos["fetch"]["mac_status"] == "failed"
-    assert infos["fetch"]["mac_reason"] == "no tool on the table"
+    assert infos["fetch"]["mac_reason"] == "turtlebot_0 was not waiting at the table"
     assert infos["fetch"]["mac_ticks"] == 4
-    # a found tool, but TurtleBot 0 is not beside the table: penalty, FAILED, tool stays
+    # a found tool, but TurtleBot 0 is not waiting: penalty at the end, FAILED, tool stays
     env.reset(seed=0)
     _run_until(env, _acts(GO_TO_TR, GO_TO_TR, SEARCH_0), "fetch", 10)
     obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GO_TO_TR, PASS_0))
-    assert rew["fetch"] == -11.0
+    assert rew["fetch"] == -1.0
     out = _run_until(env, _acts(GO_TO_TR, GO_TO_TR, PASS_0), "fetch", 5)
+    assert out[1]["fetch"] == -11.0
     assert out[4]["fetch"]["mac_status"] == "failed"
-    assert "turtlebot_0 is not waiting at the table" in out[4]["fetch"]["mac_reason"]
+    assert "turtlebot_0 was not waiting at the table" in out[4]["fetch"]["mac_reason"]
     assert env.snapshot()["table"] == [0] and 0 in env.waiting_occupied()
+
+
+def test_pass_from_an_empty_table_ends_the_waiting_get_tool(env):
+    env.reset(seed=0)
+    for _ in range(12):  # TurtleBot 1 drives to its table spot and waits there
+        out = env.step(_acts(GO_TO_TR, GET_TOOL, WAIT_T))
+        if env.location(1) == AT_TABLE:
+            break
+    assert env.location(1) == AT_TABLE and not out[4]["turtlebot_1"]["mac_done"]
+    rewards, tb1 = [], []
+    for _ in range(4):
+        obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GET_TOOL, PASS_1))
+        rewards.append(rew["fetch"])
+        tb1.append(infos["turtlebot_1"]["mac_done"])
+    assert rewards == [-1.0] * 4  # no penalty: it was waiting
+    assert tb1 == [False] * 3 + [True]
+    assert infos["fetch"]["mac_reason"] == "no tool on the table"
+    assert infos["turtlebot_1"]["mac_status"] == "failed"
+    assert infos["turtlebot_1"]["mac_reason"] == "the Fetch passed from an empty table"
+    assert obs["turtlebot_1"].tolist() == [0, 0, 1, 0] + [0] * 9
 
 
 def test_frozen_fetch_when_both_waiting_spots_are_taken(env):
@@ -148,7 +166,7 @@ def test_frozen_fetch_when_both_waiting_spots_are_taken(env):
     assert np.linalg.norm(env.tool_position(2) - tool2) < 1e-3
     assert env.at_storage(2) and env.tool_locations()[2] == NOT_FOUND
     # the Fetch's observation: two tools wait
-    assert obs["fetch"][:3].tolist() == [0.0, 0.0, 1.0]
+    assert obs["fetch"][:2].tolist() == [0.0, 1.0]
 
 
 def test_human_progress_rule(env):
@@ -358,33 +376,35 @@ def test_the_fetch_base_is_bolted_down_and_grasps_ignore_visual_parts(env):
     assert wrench.bottom() == pytest.approx(d.geom_xpos[bar, 2] - m.geom_size[bar, 2])
 
 
-#: a learned policy's episode (seed, then per tick the actions of turtlebot_0,
-#: turtlebot_1, fetch) in which TurtleBot 1 leaves the workshop (tick 63) just as the
-#: human's hand touches and welds tool 1 in its basket; before the hold rule this
-#: dragged the welded tool through the basket walls: mjWARN_BADQACC at tick 64.
-DRIVE_OFF_SEED = 495986400
-DRIVE_OFF_ACTIONS = (
-    "223223223223223223225225225225225225222222222222222210211211211201201201201201202202"
-    "212212215215215215215215224224224224224224222222222222222222222222222222222205205205"
-    "205205205205205205205215215")
-
-
 def test_turtlebot_waits_while_the_human_lifts_a_tool_out_of_its_basket():
+    """The scripted policy, except that a TurtleBot is sent away (Go_to_TR) in the tick
+    after the human gripped a tool in its basket, while the hand still lifts it out:
+    before the hold rule this dragged the welded tool through the basket walls (a
+    physics blow-up, mjWARN_BADQACC)."""
     env = macmujoco.make("WarehouseToolDelivery-v0")
-    env.reset(seed=DRIVE_OFF_SEED)
-    acts = [DRIVE_OFF_ACTIONS[k:k + 3] for k in range(0, len(DRIVE_OFF_ACTIONS), 3)]
-    held, received = [], []
-    tb = env.turtlebots[1]
+    policy = WarehouseScripted(env)
+    obs, infos = env.reset(seed=0)
+    held: dict[int, list] = {0: [], 1: []}
 
     def count(sim):
-        c = env._ctrl[1]
-        if isinstance(c, RouteDrive) and not c.done and env.human.lifting_from(1):
-            held.append(tb.pose()[:2])
+        for i in (0, 1):
+            c = env._ctrl[i]
+            if isinstance(c, RouteDrive) and not c.done and env.human.lifting_from(i):
+                held[i].append(env.turtlebots[i].pose()[:2])
 
     env.sim.control_hooks.append(count)
-    for a in acts:                       # runs to the end without a physics blow-up
-        env.step({"turtlebot_0": int(a[0]), "turtlebot_1": int(a[1]), "fetch": int(a[2])})
-        received.append(env.human.received)
-    assert len(held) >= 2                # the hold really happened: it stood still
-    assert math.dist(held[0], held[-1]) < 0.03
-    assert received[-1] > received[62]   # and the tool was taken from TurtleBot 1
+    away = None
+    while env.agents:                    # runs to the end without a physics blow-up
+        acts = policy.act(obs, infos)
+        if away is not None:
+            acts[AGENTS[away]] = GO_TO_TR
+            away = None
+        before = env.human.received
+        obs, rew, term, trunc, infos = env.step(acts)
+        if env.human.received > before:
+            away = env.human.events[-1][1]
+    assert env.human.received == 3
+    i = max((0, 1), key=lambda k: len(held[k]))
+    assert len(held[i]) >= 2             # the hold really happened: it stood still
+    assert math.dist(held[i][0], held[i][-1]) < 0.03
+    env.close()
