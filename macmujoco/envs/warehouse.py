@@ -54,9 +54,12 @@ Where physics and the reference differ, and why:
   the tick): a robot arriving during that tick is not yet there for the arm, whereas
   the reference counts an arrival in the pass's first tick as waiting.
 * A pass ends when the tool rests in the basket (4-6 ticks), not after exactly 4.
-* Observations are those of the robot's physical location when its macro-action ends:
-  "in transit" also after a macro-action that failed away from its spot (the
-  reference's macro-actions always end at a waypoint).
+* Observations are those of the robot's physical location when its macro-action ends
+  (a TurtleBot sees the human's step only in its workshop slot, the tools ready
+  anywhere else): "in transit" also after a macro-action that failed away from its
+  spot (the reference's macro-actions always end at a waypoint, so there it is seen
+  only at reset). The Fetch sees a TurtleBot beside the table when it stands at its
+  spot (the reference: exactly on the spot's coordinates).
 
 Randomness: ``reset(seed)`` places each tool up to 1 cm / 0.08 rad off its storage
 spot (uniform); everything else is deterministic physics.
