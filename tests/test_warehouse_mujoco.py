@@ -30,7 +30,7 @@ from macmujoco.abstract.warehouse import (
 )
 from macmujoco.envs.warehouse import WarehouseEnv
 from macmujoco.envs.warehouse_human import HUMAN_STEP_TICKS
-from macmujoco.envs.warehouse_nav import RouteDrive, route
+from macmujoco.envs.warehouse_nav import GetTool, RouteDrive, route
 from macmujoco.envs.warehouse_scene import BENCH, BENCH_SLOTS, LANES, TABLE_SPOTS
 from macmujoco.policies.warehouse import WarehouseScripted
 
@@ -408,3 +408,21 @@ def test_turtlebot_waits_while_the_human_lifts_a_tool_out_of_its_basket():
     assert len(held[i]) >= 2             # the hold really happened: it stood still
     assert math.dist(held[i][0], held[i][-1]) < 0.03
     env.close()
+
+
+def test_get_tool_times_out_10_ticks_after_its_arrival_tick(env):
+    """As the reference: the arrival tick is the first of 11 ticks of waiting; chosen
+    again at the spot it drives straight onto it and lasts 11 ticks."""
+    env.reset(seed=0)
+    acts = _acts(GET_TOOL, GO_TO_WS, WAIT_T)
+    ticks, at_spot, infos = 0, None, None
+    while infos is None or not infos["turtlebot_0"]["mac_done"]:
+        obs, rew, term, trunc, infos = env.step(acts)
+        ticks += 1
+        if at_spot is None and isinstance(env._ctrl[0], GetTool) and env._ctrl[0].phase == "wait":
+            at_spot = ticks
+    assert infos["turtlebot_0"]["mac_status"] == "timed_out" and ticks == at_spot + 10
+    out = _run_until(env, acts, "turtlebot_0", 20)
+    assert out[4]["turtlebot_0"]["mac_ticks"] == 11
+    assert out[4]["turtlebot_0"]["mac_status"] == "timed_out"
+    assert env.location(0) == AT_TABLE

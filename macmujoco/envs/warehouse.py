@@ -390,6 +390,7 @@ class WarehouseEnv(MacroEnv):
         self._ctrl = [None, None, None]
         self._table: list[int] = []  # FIFO of found tools on the waiting spots
         self._waited = [0, 0]
+        self._get_tool_tick = [0, 0]
         self._basket_count = [0, 0]
         self._booked: Controller | None = None
         self._pass: tuple[int, str] | None = None  # running pass: (TurtleBot, kind)
@@ -410,6 +411,7 @@ class WarehouseEnv(MacroEnv):
               "hold": lambda: self.human.lifting_from(i)}
         if a == GET_TOOL:
             self._waited[i] = 0
+            self._get_tool_tick[i] = self.sim.tick  # the tick it starts in
             self._basket_count[i] = len(self.carried(i))
             return GetTool(robot, i, landed=lambda: self._landed(i), max_duration=80.0, **kw)
         goal = WS_SLOTS[i] if a == GO_TO_WS else TR_SLOTS[i]
@@ -475,8 +477,10 @@ class WarehouseEnv(MacroEnv):
         for i in (0, 1):
             c = ctrl[i]
             if isinstance(c, GetTool) and not c.done and c.phase == "wait":
-                # the tick it arrived in (an arrival at a tick's end belongs to that tick)
-                arrived = math.ceil(c.arrival_time / sim.decision_tick - 1e-9) - 1
+                # the tick it arrived in (an arrival at a tick's end belongs to that tick;
+                # one at its very start, chosen at the spot, to the Get_Tool's first tick)
+                arrived = max(math.ceil(c.arrival_time / sim.decision_tick - 1e-9) - 1,
+                              self._get_tool_tick[i])
                 if arrived < sim.tick - 1:
                     self._waited[i] += 1
                 if self._waited[i] >= GET_TOOL_WAIT:

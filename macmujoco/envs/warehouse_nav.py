@@ -17,8 +17,8 @@ makes no progress for ``stall_window`` s while not yielding, or yields for more 
 ``yield_limit`` s; TIMED_OUT after ``max_duration`` s.
 
 :class:`GetTool` is a RouteDrive to the robot's table spot that then holds still
-(``phase == "wait"``); the environment ends it (a tool landed in the basket, or 10 ticks
-of waiting). Units: metres, seconds.
+(``phase == "wait"``; started within 0.2 m of the spot it drives straight onto it); the
+environment ends it (a tool landed in the basket, or 10 ticks after its arrival tick). Units: metres, seconds.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ YIELD_CLEARANCE = 0.36
 LOOK_AHEAD = 0.7
 #: a waypoint closer than this (m) to the previous one is dropped.
 MIN_SEGMENT = 0.05
+#: a Get_Tool started this close (m) to its table spot drives straight onto it.
+NEAR_SPOT = 0.2
 
 
 def route(i: int, x: float, y: float, goal: tuple[float, float]) -> list[tuple[float, float]]:
@@ -234,7 +236,8 @@ class GetTool(RouteDrive):
 
     While waiting, ``landed()`` is checked every control period: a true value (a tool
     came to rest in the basket) ends it SUCCEEDED. ``arrival_time`` is the simulated
-    time (s) it arrived (nan before); the environment ends it TIMED_OUT after 10 ticks.
+    time (s) it arrived (nan before); the environment ends it TIMED_OUT 10 ticks after
+    its arrival tick.
     """
 
     name = "get_tool"
@@ -244,6 +247,15 @@ class GetTool(RouteDrive):
         super().__init__(robot, index, TABLE_SPOTS[index], pos_tol=0.03, **kwargs)
         self.landed = landed
         self.arrival_time = math.nan
+
+    def _begin(self, sim: Simulation) -> None:
+        super()._begin(sim)
+        x, y, _ = self.robot.pose()
+        if math.hypot(x - self.goal[0], y - self.goal[1]) < NEAR_SPOT:
+            # chosen again at (or next to) its spot: straight there, no detour via the
+            # lane, so it arrives in its first tick (11 ticks to the timeout, as the
+            # reference's Get_Tool chosen at the spot)
+            self.points = [self.goal]
 
     def _arrived(self, sim: Simulation) -> tuple[Status, str] | None:
         self.phase = "wait"
