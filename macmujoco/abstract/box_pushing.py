@@ -1,51 +1,98 @@
-"""Box Pushing on the paper's grid (the reference dynamics, ``backend="abstract"``).
+"""Box Pushing on the paper's grid: the reference dynamics (``backend="abstract"``).
 
-An ``N x N`` grid of unit cells (``N`` in 4..30), x to the east, y to the north, cell
-``(x, y)`` (integers) centred at ``(x + 0.5, y + 0.5)``. Two robots, two small boxes, one
-big box covering two cells side by side; the goal area is the top row ``y = N - 1``.
-Layouts (:func:`layout`) follow ``DOMAINS.md``: ``N >= 8``, ``N = 6`` (also used for 7)
-and ``N = 4`` (also used for 5). Odd sizes put the boxes at ``N // 2``. Robots start
-facing east (robot 0) and west (robot 1) at every size.
+This backend reproduces the dynamics of the paper authors' own code, rule for rule and
+quirks included (``DOMAINS.md``, "The reference rules, exactly"), so that a learning
+curve measured here can be compared with the paper's. The recorded episodes of that
+code (``tests/data/reference_episodes``) replay through this env tick for tick.
 
-Macro-actions (index: name), one tick = one MacDec-POMDP step:
+Grid and layout
+---------------
+An ``N x N`` grid of unit cells (``N`` in 4..30), x to the east, y to the north; cell
+``(x, y)`` (integers, as :meth:`~AbstractBoxPushingEnv.positions` reports them) is
+centred at ``(x + 0.5, y + 0.5)``. Two robots, two small boxes, one big box covering two
+cells side by side; the goal area is the top row ``y = N - 1``. Layouts (:func:`layout`)
+follow ``DOMAINS.md`` for ``N >= 8``, ``N = 6`` and ``N = 4``. Headings: 0 north,
+1 east, 2 south, 3 west. Robot 0 starts facing east, robot 1 facing west. The four
+waypoints (the cells below small box 0, small box 1, and the left and right halves of
+the big box) are fixed cells of the start layout: they do not follow the boxes.
 
+Macro-actions (index: name), one tick = one MacDec-POMDP step
+-------------------------------------------------------------
 * 0 Move_to_small_box(0), 1 Move_to_small_box(1), 2 Move_to_big_box(0),
-  3 Move_to_big_box(1): move one cell per tick along a shortest path (around the
-  boxes; ties broken east/west towards the waypoint first) to the waypoint (the cell
-  below that box, or below the left/right half of the big box). The robot faces its
-  direction of motion and turns north at no cost on the arrival tick, when the
-  macro-action succeeds; a robot already on its waypoint spends one tick turning north.
-  A step into the teammate's cell is not taken: the macro-action fails ("blocked by
-  teammate") in that tick. No path (waypoint walled in by boxes): fails at once.
-* 4 Push: move forward one cell per tick. Ends (succeeded) on arriving at the last cell
-  before the boundary, or when a small box it pushes reaches the goal row. A forward
-  move into the boundary, into the big box alone, into a small box while not facing
-  north, or pushing a small box against an obstacle, is undone, costs -5 and ends the
-  macro-action (failed). A forward move into the teammate is undone and ends it
-  (failed, no penalty). When both robots push north from the two cells below the big
-  box in the same tick, the big box and both robots move one cell north; two Push
-  macro-actions started together therefore carry the box to the goal row.
+  3 Move_to_big_box(1): a greedy one-step planner (not a shortest path). Each tick,
+  if the robot already stands on the waypoint it turns north (in one tick, whatever its
+  heading) and the macro-action succeeds. Otherwise it scores the four neighbouring
+  cells by their Euclidean distance to the waypoint plus a turning cost (0 for the
+  current heading, 0.1 for a 90 degree turn, 0.2 for 180 degrees) and takes the first
+  minimum in the order N, E, S, W: straight ahead, the robot moves into that cell; 90
+  degrees, it only turns to face it this tick; 180 degrees, it only turns right by 90
+  degrees this tick. A move that ends on the waypoint facing north succeeds at once;
+  a robot arriving facing another way spends the next tick turning north. Excluded
+  from the choice are only the cells in the row small box 0 occupies *now* at the x of
+  small box 0, small box 1 and the big box's two cells. Walls and the teammate are not
+  considered: robots share cells and pass through each other (a robot can even be
+  steered off the grid by this rule; nothing stops it). Reaching the waypoint records
+  it as the robot's *last-reached waypoint* (:meth:`~AbstractBoxPushingEnv.last_waypoint`);
+  it is never cleared.
+* 4 Push: a robot in the last cell before the wall in its heading gets -5 and the Push
+  ends (failed). Otherwise it moves forward one cell per tick. A small box in the entered
+  cell is pushed one cell north if the robot faces north (nothing beyond it is checked),
+  and the Push then keeps going until that box reaches the goal row (succeeded). A
+  forward move into the big box, or into a small box while not facing north, is undone,
+  costs -5 and ends the Push (failed). A move that arrives at the last cell before the
+  wall ends the Push (succeeded, no penalty). The teammate is not an obstacle.
+* Joint big-box push: when both robots are ready and both choose Push at the same tick,
+  both face north, and their last-reached waypoints are the two big-box spots (2 and 3,
+  in either order) -- the robots' current cells are *not* checked -- the big box and
+  both robots move one cell north that tick and every following tick until the box is
+  in the goal row, whatever actions are sent (both Push macro-actions run until then).
 * 5 Turn_left, 6 Turn_right, 7 Stay: one tick each.
 
-Primitive version (``actions="primitive"``): 0 Move_forward (one forward move under the
-rules above), 1 Turn_left, 2 Turn_right, 3 Stay; every action lasts one tick.
+Within a tick robot 0 acts before robot 1 (robot 1 sees the boxes robot 0 moved).
 
-Robots act in index order within a tick (robot 1 sees robot 0's new cell); the joint
-big-box push is resolved first. Rewards (summed within a tick): -0.1 per tick, +10 per
-small box entering the goal row, +100 for the big box, -5 per hit. The episode
-terminates when any box reaches the goal row and is truncated at ``horizon`` ticks.
+Primitive version (``actions="primitive"``)
+-------------------------------------------
+0 Move_forward, 1 Turn_left, 2 Turn_right, 3 Stay, one tick each, every action ends in
+its tick. Move_forward moves one cell; a move off the grid is undone and costs -5; then,
+for the cell the robot stands in now, a small box there is pushed one cell north if the
+robot faces north, otherwise (or for the big box) the move is undone and costs -5. The
+big box moves (one cell, with both robots) when both robots send Move_forward, both face
+north and stand in the two cells just below it; there is no latch: each such tick moves
+it by one cell. The default horizon is 50 ticks (macro version: 100).
 
-Macro-observation: one-hot(5) of the cell in front of the robot (0 small box, 1 big box,
-2 empty, 3 teammate, 4 boundary), frozen while a macro-action runs.
+Rewards, episode end
+--------------------
+Per tick (shared, summed): -0.1; +10 per small box in the goal row, +100 for the big
+box (the episode then terminates); -5 per hit. Truncation at ``horizon`` ticks (default
+100 macro, 50 primitive, as in the reference; the authors trained Dec learners with 60).
+
+Macro-observation
+-----------------
+Five binary values about the cell in front of the robot, in the reference's order:
+0 small box, 1 big box, 2 empty, 3 wall (outside the grid), 4 teammate. More than one
+can be set: the teammate standing in a box's cell, or off the grid, sets both (e.g.
+``[1, 0, 0, 0, 1]``); "empty" is set only when none of the others is. The observation is
+frozen while a macro-action runs, and at reset every robot observes "empty"
+(``[0, 0, 1, 0, 0]``), whatever is in front of it.
 
 Global state (``state()``, float32, 18 values): per robot ``x/N, y/N`` of its cell
-centre and a one-hot(4) heading (north, east, south, west); then the centres of small
-box 0, small box 1 and the big box (midpoint of its two cells), each ``x/N, y/N``.
+centre and a one-hot(4) heading (N, E, S, W); then the centres of small box 0, small
+box 1 and the big box (midpoint of its two cells), each ``x/N, y/N``.
+
+Extension: odd grid sizes
+-------------------------
+In the reference code odd sizes put the waypoints on half cells, so Move_to never ends
+there (its arrival test needs the robot on the waypoint). This backend instead lays odd
+sizes out with the boxes at row ``N // 2`` (``N = 5`` and ``7`` use the 4 x 4 and 6 x 6
+layouts, shifted), so every waypoint is a cell and all the rules above apply unchanged.
+That is an extension of ours, not reference behaviour; even sizes are the reference's.
+
+Tools and tests can set up a situation with :meth:`~AbstractBoxPushingEnv.place`.
 """
 
 from __future__ import annotations
 
-from collections import deque
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,38 +112,55 @@ MACRO_ACTIONS = (
     "Move_to_big_box(1)", "Push", "Turn_left", "Turn_right", "Stay",
 )
 PRIMITIVE_ACTIONS = ("Move_forward", "Turn_left", "Turn_right", "Stay")
-#: class indices of the macro-observation (one-hot of the cell in front)
-SMALL, BIG, EMPTY, TEAMMATE, BOUNDARY = range(5)
-OBS_NAMES = ("small box", "big box", "empty", "teammate", "boundary")
+#: indices of the macro-observation's five binary values (the reference's order)
+SMALL, BIG, EMPTY, BOUNDARY, TEAMMATE = range(5)
+WALL = BOUNDARY
+OBS_NAMES = ("small box", "big box", "empty", "wall", "teammate")
 #: headings: 0 north, 1 east, 2 south, 3 west
 NORTH, EAST, SOUTH, WEST = range(4)
 _DX = (0, 1, 0, -1)
 _DY = (1, 0, -1, 0)
+#: turning cost of the greedy Move_to planner, ``TURN_COST[heading][direction]``
+TURN_COST = tuple(tuple((0.0, 0.1, 0.2, 0.1)[(d - h) % 4] for d in range(4))
+                  for h in range(4))
+_INF = float("inf")
 # internal operation codes: 0-3 Move_to waypoint k, 4 forward, 5 left, 6 right, 7 stay
-_FORWARD, _LEFT, _RIGHT, _STAY = 4, 5, 6, 7
-_PRIMITIVE_OP = (_FORWARD, _LEFT, _RIGHT, _STAY)
+_PUSH, _LEFT, _RIGHT, _STAY = 4, 5, 6, 7
+_PRIMITIVE_OP = (_PUSH, _LEFT, _RIGHT, _STAY)
+#: macro-action index of the two big-box spots' Move_to (their last-reached waypoints)
+BIG_SPOTS = (2, 3)
 HIT_PENALTY = -5.0
 TICK_REWARD = -0.1
 SMALL_BOX_REWARD = 10.0
 BIG_BOX_REWARD = 100.0
 MIN_SIZE, MAX_SIZE = 4, 30
+#: default horizons of the reference code
+MACRO_HORIZON, PRIMITIVE_HORIZON = 100, 50
 
 _S, _F, _R = Status.SUCCEEDED, Status.FAILED, Status.RUNNING
 
 
-def _onehots(n: int) -> tuple[np.ndarray, ...]:
-    out = []
-    for k in range(n):
-        v = np.zeros(n, np.float32)
-        v[k] = 1.0
-        v.flags.writeable = False
-        out.append(v)
-    return tuple(out)
+def _readonly(v: np.ndarray) -> np.ndarray:
+    v.flags.writeable = False
+    return v
 
 
-#: the paper's macro-observation of both backends: read-only one-hot(5) float32 vectors,
-#: ``FRONT_ONEHOT[c]`` for front-cell class ``c`` (SMALL ... BOUNDARY)
-FRONT_ONEHOT = _onehots(5)
+#: ``FRONT_ONEHOT[c]``: the read-only observation with only value ``c`` set (SMALL ...
+#: TEAMMATE), shared by both backends
+FRONT_ONEHOT = tuple(_readonly(np.eye(5, dtype=np.float32)[c].copy()) for c in range(5))
+#: ``FRONT_BITS[m]``: the read-only observation whose value c is bit c of ``m``
+FRONT_BITS = tuple(_readonly(np.array([(m >> c) & 1 for c in range(5)], np.float32))
+                   for m in range(32))
+_B_SMALL, _B_BIG, _B_EMPTY, _B_WALL, _B_MATE = (1 << c for c in range(5))
+
+
+def observation_of(classes: tuple[int, ...] | list[int]) -> np.ndarray:
+    """The (read-only) macro-observation with exactly the values ``classes`` set
+    (``EMPTY`` alone when ``classes`` is empty)."""
+    m = 0
+    for c in classes:
+        m |= 1 << int(c)
+    return FRONT_BITS[m or _B_EMPTY]
 
 
 @dataclass(frozen=True)
@@ -109,14 +173,15 @@ class Layout:
     big_box: tuple[int, int]  # left cell (x, y); it also covers (x + 1, y)
 
     def waypoints(self) -> tuple[tuple[int, int], ...]:
-        """Cells of the four waypoints, in macro-action order 0-3 (start layout)."""
+        """Cells of the four waypoints, in macro-action order 0-3 (fixed cells)."""
         (s0x, s0y), (s1x, s1y) = self.small_boxes
         bx, by = self.big_box
         return ((s0x, s0y - 1), (s1x, s1y - 1), (bx, by - 1), (bx + 1, by - 1))
 
 
 def layout(grid_size: int) -> Layout:
-    """The start layout of DOMAINS.md for an ``N x N`` grid, N in 4..30."""
+    """The start layout of DOMAINS.md for an ``N x N`` grid, N in 4..30 (odd sizes: the
+    extension of the module docstring)."""
     n = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
     row = n // 2
     if n >= 8:
@@ -134,12 +199,12 @@ def layout(grid_size: int) -> Layout:
 
 
 class AbstractBoxPushingEnv(MacroEnv):
-    """Box Pushing grid world of the paper (see the module docstring).
+    """Box Pushing grid world of the reference code (see the module docstring).
 
     Args:
         grid_size: N, the grid is N x N cells (4..30).
         actions: ``"macro"`` (8 macro-actions) or ``"primitive"`` (4 one-tick actions).
-        horizon: episode length limit in ticks.
+        horizon: episode length limit in ticks; default 100 (macro) or 50 (primitive).
         render_mode: ``None`` or ``"rgb_array"``.
     """
 
@@ -148,16 +213,23 @@ class AbstractBoxPushingEnv(MacroEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4,
                 "name": "box_pushing_abstract_v0"}
 
-    def __init__(self, grid_size: int = 10, actions: str = "macro", horizon: int = 100,
-                 render_mode: str | None = None) -> None:
+    def __init__(self, grid_size: int = 10, actions: str = "macro",
+                 horizon: int | None = None, render_mode: str | None = None) -> None:
+        if horizon is None:
+            horizon = PRIMITIVE_HORIZON if actions == "primitive" else MACRO_HORIZON
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
         self.layout = layout(grid_size)
         self.grid_size = self.layout.grid_size
+        self.waypoints = self.layout.waypoints()
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         self._setup([list(names), list(names)], [5, 5], 18)
         self._primitive = actions == "primitive"
-        self._paths: dict[tuple[int, ...], list[int]] = {}
+        (s0x, _), (s1x, _) = self.layout.small_boxes
+        bx = self.layout.big_box[0]
+        # the x of the excluded cells (box x never change: boxes only move north)
+        self._excluded_x = frozenset((s0x, s1x, bx, bx + 1))
+        self._plan: dict[tuple[int, ...], tuple[int, int, int]] = {}
         self._world_reset(np.random.default_rng(0))
 
     # ------------------------------------------------------------- world state
@@ -167,30 +239,78 @@ class AbstractBoxPushingEnv(MacroEnv):
         self._rx = [r[0] for r in lay.robots]
         self._ry = [r[1] for r in lay.robots]
         self._rh = [r[2] for r in lay.robots]
-        (self._s0x, self._s0y), (self._s1x, self._s1y) = lay.small_boxes
+        self._sx = [b[0] for b in lay.small_boxes]
+        self._sy = [b[1] for b in lay.small_boxes]
         self._bx, self._by = lay.big_box
+        self._last_wp = [-1, -1]
+        self._latched = False
 
-    def _what(self, x: int, y: int, me: int) -> int:
-        """Class of cell (x, y) as seen by robot ``me`` (SMALL ... BOUNDARY)."""
-        n = self.grid_size
-        if x < 0 or y < 0 or x >= n or y >= n:
-            return BOUNDARY
-        if y == self._by and (x == self._bx or x == self._bx + 1):
-            return BIG
-        if (x == self._s0x and y == self._s0y) or (x == self._s1x and y == self._s1y):
-            return SMALL
-        o = 1 - me
-        if x == self._rx[o] and y == self._ry[o]:
-            return TEAMMATE
-        return EMPTY
+    def place(self, robot_0: tuple[int, int, int] | None = None,
+              robot_1: tuple[int, int, int] | None = None,
+              small_box_0: tuple[int, int] | None = None,
+              small_box_1: tuple[int, int] | None = None,
+              big_box_row: int | None = None,
+              last_waypoints: tuple[int, int] | None = None) -> None:
+        """Set up a situation (for tests and tools), after ``reset()``.
 
-    def front(self, i: int) -> int:
-        """Class (0-4) of the cell in front of robot ``i`` right now."""
+        ``robot_i`` = ``(x, y, heading)``; ``small_box_k`` = ``(x, y)`` (a box keeps its
+        column in this domain, but any cell is accepted); ``big_box_row`` the big box's
+        row; ``last_waypoints`` = the two robots' last-reached waypoints (0-3, or -1 for
+        none). Observations are not refreshed: each robot sees the change at the end of
+        its next macro-action.
+        """
+        for i, r in enumerate((robot_0, robot_1)):
+            if r is not None:
+                self._rx[i], self._ry[i], self._rh[i] = (int(v) for v in r)
+                if not 0 <= self._rh[i] < 4:
+                    raise ValueError(f"heading {self._rh[i]} must be 0 N, 1 E, 2 S or 3 W")
+        for k, b in enumerate((small_box_0, small_box_1)):
+            if b is not None:
+                self._sx[k], self._sy[k] = (int(v) for v in b)
+        self._excluded_x = frozenset((*self._sx, self._bx, self._bx + 1))
+        self._plan.clear()
+        if big_box_row is not None:
+            self._by = int(big_box_row)
+        if last_waypoints is not None:
+            self._last_wp = [int(v) for v in last_waypoints]
+
+    def last_waypoint(self, i: int) -> int:
+        """Index (0-3) of the waypoint robot ``i`` last reached by Move_to, -1 if none."""
+        return self._last_wp[i]
+
+    @property
+    def pushing_big_box(self) -> bool:
+        """Whether the joint big-box push has started (macro version: it then runs until
+        the box is in the goal row)."""
+        return self._latched
+
+    def front(self, i: int) -> tuple[int, ...]:
+        """Indices (SMALL ... TEAMMATE) of the values set in robot ``i``'s observation of
+        the cell in front of it right now."""
+        m = self._front_bits(i)
+        return tuple(c for c in range(5) if (m >> c) & 1)
+
+    def _front_bits(self, i: int) -> int:
         h = self._rh[i]
-        return self._what(self._rx[i] + _DX[h], self._ry[i] + _DY[h], i)
+        fx, fy = self._rx[i] + _DX[h], self._ry[i] + _DY[h]
+        n = self.grid_size
+        sx, sy = self._sx, self._sy
+        bits = 0
+        if (sx[0] == fx and sy[0] == fy) or (sx[1] == fx and sy[1] == fy):
+            bits = _B_SMALL
+        if fy == self._by and (fx == self._bx or fx == self._bx + 1):
+            bits |= _B_BIG
+        if fx < 0 or fy < 0 or fx >= n or fy >= n:
+            bits |= _B_WALL
+        o = 1 - i
+        if fx == self._rx[o] and fy == self._ry[o]:
+            bits |= _B_MATE
+        return bits or _B_EMPTY
 
     def _observe(self, i: int) -> np.ndarray:
-        return FRONT_ONEHOT[self.front(i)]
+        if self.tick == 0:  # the reference's reset observation
+            return FRONT_BITS[_B_EMPTY]
+        return FRONT_BITS[self._front_bits(i)]
 
     def _global_state(self) -> np.ndarray:
         n = float(self.grid_size)
@@ -200,8 +320,8 @@ class AbstractBoxPushingEnv(MacroEnv):
             s[6 * i + 1] = (self._ry[i] + 0.5) / n
             s[6 * i + 2 + self._rh[i]] = 1.0
         s[12:18] = (
-            (self._s0x + 0.5) / n, (self._s0y + 0.5) / n,
-            (self._s1x + 0.5) / n, (self._s1y + 0.5) / n,
+            (self._sx[0] + 0.5) / n, (self._sy[0] + 0.5) / n,
+            (self._sx[1] + 0.5) / n, (self._sy[1] + 0.5) / n,
             (self._bx + 1.0) / n, (self._by + 0.5) / n,
         )
         return s
@@ -211,85 +331,88 @@ class AbstractBoxPushingEnv(MacroEnv):
         return {
             "robot_0": (self._rx[0], self._ry[0], self._rh[0]),
             "robot_1": (self._rx[1], self._ry[1], self._rh[1]),
-            "small_box_0": (self._s0x, self._s0y),
-            "small_box_1": (self._s1x, self._s1y),
+            "small_box_0": (self._sx[0], self._sy[0]),
+            "small_box_1": (self._sx[1], self._sy[1]),
             "big_box": (self._bx, self._by),
         }
 
     # ------------------------------------------------------------- navigation
-    def _waypoint(self, k: int) -> tuple[int, int]:
-        if k == 0:
-            return self._s0x, self._s0y - 1
-        if k == 1:
-            return self._s1x, self._s1y - 1
-        if k == 2:
-            return self._bx, self._by - 1
-        return self._bx + 1, self._by - 1
-
-    def _next_dirs(self, tx: int, ty: int) -> list[int]:
-        """Per cell (index y * N + x) the heading of the first step towards (tx, ty)
-        along a shortest path around the boxes (-1: unreachable or at the target)."""
-        key = (tx, ty, self._s0x, self._s0y, self._s1x, self._s1y, self._bx, self._by)
-        dirs = self._paths.get(key)
-        if dirs is not None:
-            return dirs
-        n = self.grid_size
-        blocked = [False] * (n * n)
-        for x, y in ((self._s0x, self._s0y), (self._s1x, self._s1y),
-                     (self._bx, self._by), (self._bx + 1, self._by)):
-            blocked[y * n + x] = True
-        dist = [-1] * (n * n)
-        dist[ty * n + tx] = 0
-        queue = deque([(tx, ty)])
-        while queue:
-            x, y = queue.popleft()
-            d = dist[y * n + x] + 1
-            for h in range(4):
-                nx, ny = x + _DX[h], y + _DY[h]
-                if 0 <= nx < n and 0 <= ny < n:
-                    j = ny * n + nx
-                    if dist[j] < 0 and not blocked[j]:
-                        dist[j] = d
-                        queue.append((nx, ny))
-        dirs = [-1] * (n * n)
-        for y in range(n):
-            for x in range(n):
-                d = dist[y * n + x]
-                if d <= 0:
-                    continue
-                prefs = []
-                if tx != x:
-                    prefs.append(EAST if tx > x else WEST)
-                if ty != y:
-                    prefs.append(NORTH if ty > y else SOUTH)
-                prefs += [EAST, WEST, NORTH, SOUTH]
-                for h in prefs:
-                    nx, ny = x + _DX[h], y + _DY[h]
-                    if 0 <= nx < n and 0 <= ny < n and dist[ny * n + nx] == d - 1:
-                        dirs[y * n + x] = h
-                        break
-        if len(self._paths) > 4096:
-            self._paths.clear()
-        self._paths[key] = dirs
-        return dirs
+    def greedy_step(self, x: int, y: int, h: int, k: int) -> tuple[int, int, int]:
+        """One tick of Move_to waypoint ``k`` from cell (x, y) heading ``h`` when not on
+        the waypoint: the new ``(x, y, heading)`` (the module docstring's planner)."""
+        s0y = self._sy[0]
+        key = (x, y, h, k, s0y)
+        out = self._plan.get(key)
+        if out is not None:
+            return out
+        tx, ty = self.waypoints[k]
+        excluded = self._excluded_x
+        cost = TURN_COST[h]
+        best, bd = _INF, 0
+        for d in range(4):
+            mx, my = x + _DX[d], y + _DY[d]
+            if my == s0y and mx in excluded:
+                f = _INF
+            else:
+                dx, dy = float(tx - mx), float(ty - my)
+                f = math.sqrt(dx * dx + dy * dy) + cost[d]
+            if f < best:
+                best, bd = f, d
+        c = cost[bd]
+        if c == 0.0:
+            out = (x + _DX[bd], y + _DY[bd], h)
+        elif c == 0.2:
+            out = (x, y, (h + 1) & 3)
+        else:
+            out = (x, y, bd)
+        if len(self._plan) > 65536:
+            self._plan.clear()
+        self._plan[key] = out
+        return out
 
     # ------------------------------------------------------------------ step
     def _world_step(self, chosen: list[int | None]) -> float:
         cur = self._cur_mac
+        rh = self._rh
+        reward = TICK_REWARD
         if self._primitive:
             op0, op1 = _PRIMITIVE_OP[cur[0]], _PRIMITIVE_OP[cur[1]]
+            rx, ry, by, bx = self._rx, self._ry, self._by, self._bx
+            if (op0 == _PUSH and op1 == _PUSH and rh[0] == NORTH and rh[1] == NORTH
+                    and ry[0] == by - 1 and ry[1] == by - 1
+                    and ((rx[0] == bx and rx[1] == bx + 1)
+                         or (rx[1] == bx and rx[0] == bx + 1))):
+                ry[0] += 1
+                ry[1] += 1
+                self._by += 1
+                for i in (0, 1):
+                    self._set(i, True, _S, "pushed the big box together")
+            else:
+                reward += self._act(0, op0) + self._act(1, op1)
         else:
-            op0, op1 = cur[0], cur[1]
-        rx, ry, rh = self._rx, self._ry, self._rh
-        by = self._by
-        if (op0 == _FORWARD and op1 == _FORWARD and rh[0] == NORTH and rh[1] == NORTH
-                and ry[0] == by - 1 and ry[1] == by - 1
-                and ((rx[0] == self._bx and rx[1] == self._bx + 1)
-                     or (rx[1] == self._bx and rx[0] == self._bx + 1))):
-            return TICK_REWARD + self._joint_push()
-        reward = TICK_REWARD
-        reward += self._act(0, op0)
-        reward += self._act(1, op1)
+            if (not self._latched and chosen[0] == _PUSH and chosen[1] == _PUSH
+                    and rh[0] == NORTH and rh[1] == NORTH):
+                w0, w1 = self._last_wp
+                if (w0 == 2 and w1 == 3) or (w0 == 3 and w1 == 2):
+                    self._latched = True
+            if self._latched:
+                self._ry[0] += 1
+                self._ry[1] += 1
+                self._by += 1
+                if self._by == self.grid_size - 1:
+                    for i in (0, 1):
+                        self._set(i, True, _S, "big box reached the goal")
+                else:
+                    for i in (0, 1):
+                        self._set(i, False, _R, "pushing the big box together")
+            else:
+                reward += self._act(0, cur[0]) + self._act(1, cur[1])
+        goal = self.grid_size - 1
+        sy = self._sy
+        if sy[0] == goal or sy[1] == goal or self._by == goal:
+            self._terminated = True
+            reward += (SMALL_BOX_REWARD * ((sy[0] == goal) + (sy[1] == goal))
+                       + BIG_BOX_REWARD * (self._by == goal))
         return reward
 
     def _set(self, i: int, done: bool, status: Status, reason: str) -> None:
@@ -297,26 +420,10 @@ class AbstractBoxPushingEnv(MacroEnv):
         self._mac_status[i] = status
         self._mac_reason[i] = reason
 
-    def _joint_push(self) -> float:
-        self._by += 1
-        self._ry[0] += 1
-        self._ry[1] += 1
-        if self._by == self.grid_size - 1:
-            self._terminated = True
-            for i in (0, 1):
-                self._set(i, True, _S, "big box reached the goal")
-            return BIG_BOX_REWARD
-        for i in (0, 1):
-            if self._primitive:
-                self._set(i, True, _S, "pushed the big box together")
-            else:
-                self._set(i, False, _R, "pushing the big box together")
-        return 0.0
-
     def _act(self, i: int, op: int) -> float:
         """Run one tick of operation ``op`` for robot ``i``; return its reward part."""
-        if op == _FORWARD:
-            return self._forward(i)
+        if op == _PUSH:
+            return self._forward(i) if self._primitive else self._push(i)
         if op == _STAY:
             self._set(i, True, _S, "stayed")
         elif op == _LEFT:
@@ -330,73 +437,106 @@ class AbstractBoxPushingEnv(MacroEnv):
         return 0.0
 
     def _move_to(self, i: int, k: int) -> None:
-        tx, ty = self._waypoint(k)
-        x, y = self._rx[i], self._ry[i]
+        tx, ty = self.waypoints[k]
+        x, y, h = self._rx[i], self._ry[i], self._rh[i]
         if x == tx and y == ty:
             self._rh[i] = NORTH
+            self._last_wp[i] = k
             self._set(i, True, _S, "at the waypoint, turned north")
             return
-        h = self._next_dirs(tx, ty)[y * self.grid_size + x]
-        if h < 0:
-            self._set(i, True, _F, "no path to the waypoint")
-            return
-        nx, ny = x + _DX[h], y + _DY[h]
-        o = 1 - i
-        if nx == self._rx[o] and ny == self._ry[o]:
-            self._set(i, True, _F, "blocked by teammate")
-            return
-        self._rx[i], self._ry[i] = nx, ny
-        if nx == tx and ny == ty:
-            self._rh[i] = NORTH
+        x, y, h2 = self.greedy_step(x, y, h, k)
+        self._rx[i], self._ry[i], self._rh[i] = x, y, h2
+        if x == tx and y == ty and h2 == NORTH:
+            self._last_wp[i] = k
             self._set(i, True, _S, "reached the waypoint")
-        else:
-            self._rh[i] = h
+        elif h2 == h:
             self._set(i, False, _R, "moving to the waypoint")
+        else:
+            self._set(i, False, _R, "turning towards the waypoint")
+
+    def _at_last_cell(self, x: int, y: int, h: int) -> bool:
+        last = self.grid_size - 1
+        return ((h == NORTH and y == last) or (h == EAST and x == last)
+                or (h == SOUTH and y == 0) or (h == WEST and x == 0))
+
+    def _push(self, i: int) -> float:
+        """One tick of the macro Push of robot ``i`` (the reference's order of checks)."""
+        x, y, h = self._rx[i], self._ry[i], self._rh[i]
+        if self._at_last_cell(x, y, h):
+            self._set(i, True, _F, "hit the wall")
+            return HIT_PENALTY
+        dx, dy = _DX[h], _DY[h]
+        x += dx
+        y += dy
+        reward = 0.0
+        pushing = failed = done = False
+        reason = ""
+        sx, sy = self._sx, self._sy
+        for k in (0, 1):
+            if sx[k] == x and sy[k] == y:
+                if h == NORTH:
+                    pushing = True
+                    sy[k] += 1
+                    if sy[k] == self.grid_size - 1:
+                        done, reason = True, "small box reached the goal"
+                else:
+                    x -= dx
+                    y -= dy
+                    failed, reason = True, "hit a small box from the side"
+                    reward += HIT_PENALTY
+        if y == self._by and (x == self._bx or x == self._bx + 1):
+            x -= dx
+            y -= dy
+            failed, reason = True, "pushed the big box alone"
+            reward += HIT_PENALTY
+        self._rx[i], self._ry[i] = x, y
+        if not pushing and self._at_last_cell(x, y, h):
+            done = True
+            reason = reason or "stopped at the last cell before the wall"
+        if failed:
+            self._set(i, True, _F, reason)
+        elif done:
+            self._set(i, True, _S, reason)
+        else:
+            self._set(i, False, _R, "pushing a small box" if pushing else "moving forward")
+        return reward
 
     def _forward(self, i: int) -> float:
-        h = self._rh[i]
-        x, y = self._rx[i] + _DX[h], self._ry[i] + _DY[h]
-        what = self._what(x, y, i)
-        prim = self._primitive
-        if what == EMPTY:
-            self._rx[i], self._ry[i] = x, y
-            if prim:
-                self._set(i, True, _S, "moved forward")
-            elif self._what(x + _DX[h], y + _DY[h], i) == BOUNDARY:
-                self._set(i, True, _S, "stopped at the boundary")
-            else:
-                self._set(i, False, _R, "moving forward")
-            return 0.0
-        if what == BOUNDARY:
-            self._set(i, True, _F, "hit the boundary")
-            return HIT_PENALTY
-        if what == BIG:
-            self._set(i, True, _F, "pushed the big box alone")
-            return HIT_PENALTY
-        if what == TEAMMATE:
-            self._set(i, True, _F, "blocked by teammate")
-            return 0.0
-        # a small box
-        if h != NORTH:
-            self._set(i, True, _F, "hit a small box from the side")
-            return HIT_PENALTY
-        if self._what(x, y + 1, i) != EMPTY:
-            self._set(i, True, _F, "small box is blocked")
-            return HIT_PENALTY
-        if x == self._s0x and y == self._s0y:
-            self._s0y += 1
-        else:
-            self._s1y += 1
+        """Primitive Move_forward of robot ``i`` (the reference's order of checks)."""
+        x, y, h = self._rx[i], self._ry[i], self._rh[i]
+        dx, dy = _DX[h], _DY[h]
+        x += dx
+        y += dy
+        n = self.grid_size
+        reward = 0.0
+        reason = ""
+        if x >= n or x < 0 or y >= n or y < 0:
+            x -= dx
+            y -= dy
+            reward += HIT_PENALTY
+            reason = "hit the wall"
+        sx, sy = self._sx, self._sy
+        for k in (0, 1):
+            if sx[k] == x and sy[k] == y:
+                if h == NORTH:
+                    sy[k] += 1
+                    reason = reason or "pushed a small box"
+                else:
+                    x -= dx
+                    y -= dy
+                    reward += HIT_PENALTY
+                    reason = "hit a small box from the side"
+        if y == self._by and (x == self._bx or x == self._bx + 1):
+            x -= dx
+            y -= dy
+            reward += HIT_PENALTY
+            reason = "pushed the big box alone"
         self._rx[i], self._ry[i] = x, y
-        if y + 1 == self.grid_size - 1:
-            self._terminated = True
-            self._set(i, True, _S, "small box reached the goal")
-            return SMALL_BOX_REWARD
-        if prim:
-            self._set(i, True, _S, "pushed a small box")
+        if reward:
+            self._set(i, True, _F, reason)
         else:
-            self._set(i, False, _R, "pushing a small box")
-        return 0.0
+            self._set(i, True, _S, reason or "moved forward")
+        return reward
 
     # ---------------------------------------------------------------- render
     def _render_frame(self) -> np.ndarray:
@@ -404,10 +544,13 @@ class AbstractBoxPushingEnv(MacroEnv):
         c = Canvas(n, n, max(12, 480 // n))
         c.rect(0, n - 1, n, n, GOAL)
         c.grid(n)
-        for x, y in ((self._s0x, self._s0y), (self._s1x, self._s1y)):
+        for x, y in zip(self._sx, self._sy):
             c.rect(x + 0.15, y + 0.15, x + 0.85, y + 0.85, SMALL_BOX)
         c.rect(self._bx + 0.08, self._by + 0.08, self._bx + 1.92, self._by + 0.92, BIG_BOX)
+        shared = self._rx[0] == self._rx[1] and self._ry[0] == self._ry[1]
         for i in range(2):
             heading = (np.pi / 2, 0.0, -np.pi / 2, np.pi)[self._rh[i]]
-            c.robot(self._rx[i] + 0.5, self._ry[i] + 0.5, heading, 0.38, ROBOT_COLORS[i])
+            # robots may share a cell: then robot 1 is drawn smaller, on top
+            radius = 0.24 if shared and i == 1 else 0.38
+            c.robot(self._rx[i] + 0.5, self._ry[i] + 0.5, heading, radius, ROBOT_COLORS[i])
         return c.img
