@@ -33,12 +33,12 @@ def test_run_episode_solves_box_pushing_and_reports_every_step():
     res = run_episode(env, make_policy("optimal", env), 0,
                       on_step=lambda r, infos: steps.append((r.ticks, r.episode_return)),
                       on_act=lambda actions, infos: acts.append(sorted(actions)))
-    assert res.terminated and res.ticks == 10 and res.seed == 0
-    assert res.episode_return == pytest.approx(-0.1 * 10 + 100.0)
+    assert res.terminated and res.ticks == 13 and res.seed == 0  # 9 to the spots, 4 pushing
+    assert res.episode_return == pytest.approx(-0.1 * 13 + 100.0)
     assert res.episode_return == sum(res.rewards)
-    assert [t for t, _ in steps] == list(range(11))  # after the reset, then every tick
+    assert [t for t, _ in steps] == list(range(14))  # after the reset, then every tick
     assert steps[-1][1] == res.episode_return
-    assert acts == [sorted(env.possible_agents)] * 10
+    assert acts == [sorted(env.possible_agents)] * 13
 
 
 def test_run_episode_truncates_at_the_horizon_and_is_reproducible():

@@ -274,6 +274,31 @@ class AbstractBoxPushingEnv(MacroEnv):
         if last_waypoints is not None:
             self._last_wp = [int(v) for v in last_waypoints]
 
+    def snapshot(self) -> tuple:
+        """Everything that determines the rest of the episode (world and running
+        macro-actions), for :meth:`restore` (planning and search tools)."""
+        return (tuple(self._rx), tuple(self._ry), tuple(self._rh), tuple(self._sx),
+                tuple(self._sy), self._bx, self._by, tuple(self._last_wp), self._latched,
+                tuple(self._mac_done), tuple(self._mac_status), tuple(self._mac_reason),
+                tuple(self._cur_mac), tuple(self._mac_ticks), tuple(self._obs),
+                tuple(self._masks), self._terminated, self._over, self.tick,
+                self.episode_return, tuple(self.agents))
+
+    def restore(self, snap: tuple) -> None:
+        """Put the env back in the state a :meth:`snapshot` recorded."""
+        (rx, ry, rh, sx, sy, self._bx, self._by, wp, self._latched, done, status, reason,
+         cur, ticks, obs, masks, self._terminated, self._over, self.tick,
+         self.episode_return, agents) = snap
+        self._rx, self._ry, self._rh = list(rx), list(ry), list(rh)
+        self._sx, self._sy, self._last_wp = list(sx), list(sy), list(wp)
+        excluded = frozenset((*self._sx, self._bx, self._bx + 1))
+        if excluded != self._excluded_x:
+            self._excluded_x = excluded
+            self._plan.clear()
+        self._mac_done, self._mac_status, self._mac_reason = list(done), list(status), list(reason)
+        self._cur_mac, self._mac_ticks = list(cur), list(ticks)
+        self._obs, self._masks, self.agents = list(obs), list(masks), list(agents)
+
     def last_waypoint(self, i: int) -> int:
         """Index (0-3) of the waypoint robot ``i`` last reached by Move_to, -1 if none."""
         return self._last_wp[i]

@@ -41,14 +41,34 @@ Rewards per tick (shared): -0.1; +10 when a small box's centre enters the goal a
 +100 for the big box (the episode then terminates); -5 per hit. Truncation at
 ``horizon`` ticks.
 
-Observation (``observation="paper"``, default): one-hot(5) of what is in the cell in
-front (0 small box, 1 big box, 2 empty, 3 teammate, 4 boundary), from the robot's three
+Observation (``observation="paper"``, default): the five binary values of the abstract
+backend, in the reference's order (0 small box, 1 big box, 2 empty, 3 wall, 4
+teammate), here always exactly one set (one-hot), from the robot's three
 rangefinder rays (their directions and height, cast from the robot's axis so that an
 object pressed against the bumper is seen too): the nearest hit whose point lies at
 most ``1.2 cell`` ahead of the robot's centre and at most half a cell to the side names
 the class of the geom it hit.
 ``observation="rich"`` appends the own position ``x/(N cell), y/(N cell)`` and heading
 ``((cos+1)/2, (sin+1)/2)`` (9 values). Frozen while a macro-action runs.
+
+Where this physical version and the reference (``backend="abstract"``) differ, and why:
+
+* Move_to plans a shortest path around the boxes and the teammate and turns on the spot
+  as part of driving; the reference's greedy one-step planner with turning costs (and
+  its excluded cells) is a property of its grid code, not of a robot, and physical
+  robots cannot pass through each other, so they plan around and may be blocked.
+* The big box moves only when the physics moves it: two robots pressing on it together.
+  The reference's rule (both Push at one tick after their last-reached waypoints were
+  the two big-box spots, then a latch carrying box and robots to the goal) has no
+  physical counterpart; here each Push keeps running while the box moves, and stops with
+  its own checks.
+* A Push or Move_forward into the teammate stops (it is a body), no penalty.
+* The observation is sensed: one object, the nearest ahead, so one value is set; the
+  reference's multi-hot cases (teammate inside a box's cell or off the grid) cannot
+  occur with bodies. At reset the robots sense what is in front of them; in every start
+  layout that is an empty cell, which is the reference's reset observation too.
+* The horizon defaults to 100 ticks for both action kinds (the abstract primitive
+  version defaults to the reference's 50).
 
 Global state (18 floats, as the abstract backend but continuous): per robot
 ``x/(N cell), y/(N cell)`` and the one-hot(4) of its nearest compass heading (N, E, S, W),

@@ -4,14 +4,30 @@ It reads only what every backend provides (``infos`` and the env's public
 ``action_kind``/``grid_size``), so it runs unchanged on ``backend="abstract"`` and
 ``backend="mujoco"``.
 
-* Macro-actions: robot i runs Move_to_big_box(i) (again if it fails) until it has
-  succeeded; the first robot there runs Stay until the teammate has arrived; then both
-  choose Push at the same tick and keep pushing.
+* Macro-actions: robot i runs its plan (:func:`macro_plan`), each macro-action again
+  if it fails, until its last step has succeeded; the first robot done runs Stay until
+  the teammate is done too; then both choose Push at the same tick (on the reference
+  grid the joint push then carries the box to the goal row by itself). The plan is
+  Move_to_big_box(i), or on the abstract backend, where it is faster,
+  Move_to_small_box(i) then Move_to_big_box(i): the reference's greedy Move_to
+  zig-zags (a turn per diagonal step) on a long diagonal trip, while going straight up
+  to the small box's spot and then straight across to the big-box spot costs only
+  three turns. That is faster from N = 12 up (11 instead of 13 ticks at N = 12, 29
+  instead of 37 at N = 30) and equal at 8 and 10. Robots do not interact before the
+  joint push on the reference grid (they pass through each other, and boxes move only
+  when an episode is ending), so the per-robot fastest plans make the joint optimum:
+  ``tests/test_abstract_box_pushing.py`` checks the script against a breadth-first
+  search over every penalty-free joint macro-action sequence at 4 x 4 and 6 x 6, and
+  per robot against a search over its own sequences up to 20 x 20.
+  Ticks on the reference grid: 4 (N = 4), 6 (N = 6), 10 (N = 8), 13 (N = 10),
+  16 (N = 12). On the MuJoCo backend Move_to drives shortest paths, so the plan is
+  Move_to_big_box(i) alone.
 * Primitive actions: an open-loop schedule computed from the start layout of
   DOMAINS.md: forward to the big-box spot's column, turn north, forward to the spot,
   Stay until the teammate's schedule reaches the same point, then Move_forward together
-  until the box is in the goal row. It is optimal for these dynamics (each robot needs
-  its Manhattan distance plus one turn, and the box needs one tick per row).
+  until the box is in the goal row. Robots pass through each other on the reference
+  grid, so nothing blocks it; each robot needs its Manhattan distance plus one turn, and
+  the box one tick per row (checked by the same search at 4 x 4 and 6 x 6).
 """
 
 from __future__ import annotations
@@ -20,12 +36,46 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.abstract.box_pushing import EAST, NORTH, WEST, layout
+from macmujoco.abstract.box_pushing import EAST, NORTH, WEST, AbstractBoxPushingEnv, layout
 from macmujoco.policies import Policy
 
+_MOVE_TO_SMALL = (0, 1)
 _MOVE_TO_BIG = (2, 3)
 _PUSH, _STAY = 4, 7
 _P_FORWARD, _P_LEFT, _P_RIGHT, _P_STAY = 0, 1, 2, 3
+
+
+def plan_ticks(grid_size: int, robot: int, plan: tuple[int, ...]) -> int:
+    """Ticks robot ``robot`` needs for the macro-actions ``plan`` on the reference grid
+    from the start layout (the teammate staying; robots do not interact there)."""
+    env = AbstractBoxPushingEnv(grid_size=grid_size)
+    env.reset(seed=0)
+    agents = env.possible_agents
+    ticks = 0
+    for a in plan:
+        acts = {agents[0]: _STAY, agents[1]: _STAY}
+        acts[agents[robot]] = a
+        while True:
+            *_, infos = env.step(acts)
+            ticks += 1
+            if infos[agents[robot]]["mac_done"]:
+                break
+    return ticks
+
+
+def macro_plan(grid_size: int, backend: str = "abstract") -> tuple[tuple[int, ...], ...]:
+    """Per robot, the macro-actions that make big-box spot i its last-reached waypoint,
+    facing north, fastest (see the module docstring)."""
+    plans = []
+    for i in (0, 1):
+        direct = (_MOVE_TO_BIG[i],)
+        if backend != "abstract":
+            plans.append(direct)
+            continue
+        via = (_MOVE_TO_SMALL[i], _MOVE_TO_BIG[i])
+        faster = plan_ticks(grid_size, i, via) < plan_ticks(grid_size, i, direct)
+        plans.append(via if faster else direct)
+    return tuple(plans)
 
 
 def primitive_schedule(grid_size: int) -> list[tuple[int, int]]:
@@ -66,10 +116,11 @@ class BoxPushingOptimal(Policy):
         self.agents = list(env.possible_agents)
         self.primitive = env.action_kind == "primitive"
         self._schedule = primitive_schedule(env.grid_size) if self.primitive else []
+        self._plans = () if self.primitive else macro_plan(env.grid_size, env.backend)
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
-        self._arrived = [False, False]
+        self._step = [0, 0]
         self._t = 0
 
     def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict]) -> dict[str, int]:
@@ -79,16 +130,19 @@ class BoxPushingOptimal(Policy):
             joint = self._schedule[min(self._t, len(self._schedule) - 1)]
             self._t += 1
             return dict(zip(self.agents, joint))
+        plans, step = self._plans, self._step
         for i, a in enumerate(self.agents):
             info = infos[a]
-            if (info["mac_done"] and info["cur_mac"] == _MOVE_TO_BIG[i]
+            if (step[i] < len(plans[i]) and info["mac_done"]
+                    and info["cur_mac"] == plans[i][step[i]]
                     and info["mac_status"] == "succeeded"):
-                self._arrived[i] = True
+                step[i] += 1
+        arrived = [step[i] == len(plans[i]) for i in (0, 1)]
         out = {}
         for i, a in enumerate(self.agents):
-            if not self._arrived[i]:
-                out[a] = _MOVE_TO_BIG[i]
-            elif not all(self._arrived):
+            if not arrived[i]:
+                out[a] = plans[i][step[i]]
+            elif not all(arrived):
                 out[a] = _STAY
             else:
                 out[a] = _PUSH
