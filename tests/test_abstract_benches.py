@@ -16,9 +16,10 @@ def test_discounted_return_counts_from_tick_zero():
 
 def test_reference_returns_of_the_scripted_policies():
     bp = optimal.evaluate("BoxPushing-v0", "abstract", {"grid_size": 10, "actions": "macro"}, 5)
-    assert bp["episodes"] == 1 and bp["ticks"] == 10 and bp["success_rate"] == 1.0
+    # reference dynamics: 9 ticks to the big-box spots (greedy Move_to), 4 pushing
+    assert bp["episodes"] == 1 and bp["ticks"] == 13 and bp["success_rate"] == 1.0
     assert bp["return_gamma_0.95"] == pytest.approx(
-        sum(-0.1 * 0.95**t for t in range(10)) + 100 * 0.95**9)
+        sum(-0.1 * 0.95**t for t in range(13)) + 100 * 0.95**12)
     wh = optimal.evaluate("WarehouseToolDelivery-v0", "abstract", {"turtlebot_speed": 0.6}, 5)
     assert wh["ticks"] == 38 and wh["return_gamma_1"] == pytest.approx(262.0)
     ct = optimal.evaluate("CaptureTarget-v0", "abstract", {"grid_size": 4, "actions": "macro"},

@@ -65,8 +65,9 @@ Where this physical version and the reference (``backend="abstract"``) differ, a
 * A Push or Move_forward into the teammate stops (it is a body), no penalty.
 * The observation is sensed: one object, the nearest ahead, so one value is set; the
   reference's multi-hot cases (teammate inside a box's cell or off the grid) cannot
-  occur with bodies. At reset the robots sense what is in front of them; in every start
-  layout that is an empty cell, which is the reference's reset observation too.
+  occur with bodies. At reset the robots sense what is in front of them, where the
+  reference reports "empty" whatever is there (at 4 x 4 robot 0's side rays already
+  see the south wall, so it starts with "wall").
 * The horizon defaults to 100 ticks for both action kinds (the abstract primitive
   version defaults to the reference's 50).
 
