@@ -224,6 +224,15 @@ def test_move_to_excluded_row_follows_small_box_0_only():
     assert env.positions()["big_box"] == (4, 5)
 
 
+def test_move_to_does_not_consider_walls():
+    env = make(6)
+    # above small box 0 (at (0, 3)) facing west: south is excluded, and straight ahead
+    # off the grid (distance sqrt 5, no turn) beats east (sqrt 5 + 0.2)
+    env.place(robot_0=(0, 4, WEST))
+    assert trace(env, M2S0) == [(-1, 4, WEST), (-1, 4, SOUTH), (-1, 3, SOUTH), (-1, 2, SOUTH),
+                                (-1, 2, EAST), (0, 2, EAST), (0, 2, NORTH)]
+
+
 def test_move_to_ignores_the_teammate_robots_share_cells():
     env = make(10)
     env.place(robot_1=(4, 4, NORTH))  # the teammate stands on robot 0's waypoint

@@ -9,8 +9,11 @@ random macro-actions (the epsilon = 1 phase of training), per backend:
 
 * ``ticks``: mean episode length; ``ended``: the fraction of episodes ending on a small
   box, on the big box, or at the horizon;
-* ``pushes_at_big_box``: Push macro-actions started while the cell in front is the big
-  box, per agent and episode;
+* ``pushes_at_big_box``: Push macro-actions started while the observation shows the big
+  box in front, per agent and episode (on the abstract backend, the reference rule, a
+  joint push needs the robots' last-reached waypoints to be the big-box spots, not
+  their cells, so a joint push can also start from a robot that has since moved away;
+  such pushes are not counted here, and ``p_joined`` is then a slight overestimate);
 * ``joint_pushes``: big-box deliveries per episode;
 * ``p_joined``: joint pushes over one robot's pushes at the big box, i.e. the chance
   that a robot's push at the big box is joined by the teammate;

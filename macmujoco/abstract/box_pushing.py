@@ -30,8 +30,9 @@ Macro-actions (index: name), one tick = one MacDec-POMDP step
   a robot arriving facing another way spends the next tick turning north. Excluded
   from the choice are only the cells in the row small box 0 occupies *now* at the x of
   small box 0, small box 1 and the big box's two cells. Walls and the teammate are not
-  considered: robots share cells and pass through each other (a robot can even be
-  steered off the grid by this rule; nothing stops it). Reaching the waypoint records
+  considered: robots share cells and pass through each other, and a robot above small
+  box 0 facing the west wall walks off the grid (the cell beyond the wall scores best;
+  nothing stops it) and comes back around the box. Reaching the waypoint records
   it as the robot's *last-reached waypoint* (:meth:`~AbstractBoxPushingEnv.last_waypoint`);
   it is never cleared.
 * 4 Push: a robot in the last cell before the wall in its heading gets -5 and the Push
