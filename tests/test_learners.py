@@ -403,8 +403,10 @@ def test_learns_abstract_box_pushing_4x4_to_the_optimum(algo):
                     replay_capacity=100_000, mlp_sizes=(32, 32), rnn_hidden=64,
                     **LEARN_4X4[algo])
     r = run_until(config, target=0.95, max_seconds=240)
-    # the scripted optimum: both robots to the big box, one joint push (3 ticks)
-    assert r["optimal"] == pytest.approx(-0.1 - 0.1 * 0.95 + 99.9 * 0.95**2, abs=1e-6)
+    # the scripted optimum under the reference dynamics: both robots to the big box (3
+    # ticks: move, turn, move), one joint push (4 ticks)
+    assert r["optimal"] == pytest.approx(
+        -0.1 - 0.1 * 0.95 - 0.1 * 0.95**2 + 99.9 * 0.95**3, abs=1e-6)
     assert r["reached"], f"{algo} did not reach 95% of the optimum: {r}"
     assert r["last_eval"] >= 0.95 * r["optimal"]
 

@@ -32,7 +32,10 @@ Macro-actions (index: name), one tick = one MacDec-POMDP step
   small box 0, small box 1 and the big box's two cells. Walls and the teammate are not
   considered: robots share cells and pass through each other, and a robot above small
   box 0 facing the west wall walks off the grid (the cell beyond the wall scores best;
-  nothing stops it) and comes back around the box. Reaching the waypoint records
+  nothing stops it) and comes back around the box. Once small box 0 has moved up, the
+  other boxes' cells are no longer excluded and Move_to drives through them (a robot
+  then stands inside a box's cell; only Push and Move_forward check boxes, in the
+  entered cell). Reaching the waypoint records
   it as the robot's *last-reached waypoint* (:meth:`~AbstractBoxPushingEnv.last_waypoint`);
   it is never cleared.
 * 4 Push: a robot in the last cell before the wall in its heading gets -5 and the Push
@@ -59,7 +62,8 @@ for the cell the robot stands in now, a small box there is pushed one cell north
 robot faces north, otherwise (or for the big box) the move is undone and costs -5. The
 big box moves (one cell, with both robots) when both robots send Move_forward, both face
 north and stand in the two cells just below it; there is no latch: each such tick moves
-it by one cell. The default horizon is 50 ticks (macro version: 100).
+it by one cell. The teammate is no obstacle here either. The default horizon is 50
+ticks (macro version: 100).
 
 Rewards, episode end
 --------------------
@@ -88,7 +92,9 @@ sizes out with the boxes at row ``N // 2`` (``N = 5`` and ``7`` use the 4 x 4 an
 layouts, shifted), so every waypoint is a cell and all the rules above apply unchanged.
 That is an extension of ours, not reference behaviour; even sizes are the reference's.
 
-Tools and tests can set up a situation with :meth:`~AbstractBoxPushingEnv.place`.
+Tools and tests can set up a situation with :meth:`~AbstractBoxPushingEnv.place`, and
+save and restore the whole env state with :meth:`~AbstractBoxPushingEnv.snapshot` /
+:meth:`~AbstractBoxPushingEnv.restore` (exhaustive searches of the optimum).
 """
 
 from __future__ import annotations
