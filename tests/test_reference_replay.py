@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import pytest
-
 from reference_replay import FILES, load, replay_file
 
 
