@@ -4,62 +4,30 @@ The algorithms live one per module: :mod:`learners.dec_hddrqn` (Dec-HDDRQN with
 Mac-CERTs, paper eq. 1-2), :mod:`learners.cen_ddrqn` (Cen-DDRQN with Mac-JERTs,
 eq. 3-6) and :mod:`learners.dec_hdrqn` (the primitive-action Dec-HDRQN baseline).
 
-Learner interface (agreed between the two learner engineers; both must follow it)
-==================================================================================
+Learner interface
+=================
 
-Files: ``learners/config.py`` (owned by the TRAINING engineer, committed first, within
-~15 min) defines a flat dataclass ``Config`` with validation (unknown field or wrong type
--> ValueError naming the field and the expected type/allowed values), YAML loading
-(``Config.from_yaml(path)``), overrides from ``key=value`` strings and CLI flags. Fields
-(at least): ``env`` (str, e.g. "BoxPushing-v0"), ``backend`` ("mujoco"|"abstract"),
-``grid_size`` (int|None), ``env_options`` (dict), ``algo``
-("dec-hddrqn"|"cen-ddrqn"|"cen-ddrqn-uncond"|"dec-hdrqn"), ``episodes``, ``seed``,
-``gamma``, ``lr``, ``batch_size`` (traces per batch), ``trace_len`` (ticks per trace;
-0 = whole episodes), ``replay_capacity`` (in ticks stored), ``train_every`` (ticks),
-``target_update_every`` (ticks), ``eps_start``, ``eps_end``, ``eps_decay_episodes``,
-``hysteresis_start``, ``hysteresis_end`` (the hysteretic factor: the multiplier on the
-learning rate for negative TD errors; 1.0 = none; the schedule from DOMAINS.md: 0.2 -> 0.4
-over the eps decay span for Dec), ``mlp_sizes`` (tuple, e.g. (32, 32) before the RNN; the
-output head has ``head_size``=32), ``rnn_hidden`` (e.g. 64), ``rnn_type``
-("lstm"|"gru"), ``grad_clip`` (float, 0 = off), ``eval_every`` (episodes, 10),
-``eval_episodes``, ``checkpoint_every`` (episodes), ``horizon`` (int|None = env default),
-``torch_threads`` (1), ``device`` ("cpu").
+A learner is built from a :class:`learners.config.Config` and an :class:`EnvSpec` and
+offers ``reset_episode()``, ``act(obs, infos, epsilon, rng=None)`` (epsilon-greedy
+macro-actions of the ready agents; running agents send ``cur_mac``; ``rng`` is the
+stream of the exploration draws, the learner's training stream by default, and
+``epsilon=0`` draws nothing), ``record(...)`` / ``end_episode()`` (experience into the
+replay), ``train_step(hysteresis)`` (one gradient update, or None while the replay is
+too small), ``sync_target()``, and ``state_dict()`` / ``load_state_dict()`` (networks,
+targets, optimisers, RNG states and replay: resume is exact).
 
-``learners/base.py`` + algorithm modules (owned by the ALGORITHMS engineer):
+Recurrent state of a training trace (``cfg.trace_state``; acting and evaluation always
+carry the state through the whole episode from zero):
 
-- ``EnvSpec.from_env(env)`` -> agents, obs_dims, n_actions, state_dim, action_kind
-  ("macro"|"primitive").
-- ``make_learner(cfg: Config, spec: EnvSpec) -> Learner`` dispatching on ``cfg.algo``.
-- ``Learner`` methods (the training loop calls only these):
-
-  - ``reset_episode() -> None``: new episode: recurrent states to zero.
-  - ``act(obs: dict[str, np.ndarray], infos: dict[str, dict], epsilon: float) ->
-    dict[str, int]``: epsilon-greedy (greedy when epsilon == 0). Uses the learner's own
-    torch/numpy RNG (seeded). Recurrent-state rule, the SAME in acting, training and
-    evaluation: an agent's (Dec) or the joint (Cen) recurrent state advances only at its
-    decision points (ticks where it reads a new macro-observation, i.e.
-    ``infos[agent]["mac_done"]`` from the previous step/reset), exactly as the squeezed
-    training sequences see it. For Cen, the conditional restriction applies when acting:
-    agents whose macro-action is still running keep it (their component of the joint
-    action is fixed) and the argmax is over the others. Agents not ready get any valid
-    action (the env ignores it): send their ``cur_mac``.
-  - ``record(obs, actions, reward, next_obs, terminated, truncated, next_infos) ->
-    None``: store one tick of joint experience into the learner's replay (actions = what
-    ran this tick, i.e. ``next_infos[a]["cur_mac"]``; per-agent ``mac_done`` from
-    next_infos); ``end_episode()`` closes the episode in the replay.
-  - ``train_step(hysteresis: float) -> dict[str, float] | None``: one gradient update
-    from a sampled batch (None if the replay has too little data); returns at least
-    {"loss": ...}.
-  - ``sync_target() -> None``: copy online -> target network(s).
-  - ``state_dict() -> dict`` / ``load_state_dict(d) -> None``: networks, target networks,
-    optimisers, the learner's RNG states and replay contents (numpy arrays / tensors /
-    python scalars only, so ``torch.save`` + ``torch.load(weights_only=True)``
-    round-trips; replay included so that resume is exact).
-  - ``greedy_policy()`` or equivalent used by evaluation: evaluation calls ``act(...,
-    epsilon=0.0)`` after ``reset_episode()`` on a separate learner state? -> To keep the
-    training recurrent state intact, evaluation uses ``learner.act(...)`` only between
-    episodes (the loop evaluates after an episode ends, then calls reset_episode() before
-    the next training episode), so a single recurrent state is fine.
+* whole episodes (``trace_len=0``): every sequence starts at its episode's start from
+  the zero state, exactly as acting does;
+* ``"stored"`` (default): the replay keeps, at every tick, the recurrent state each
+  network held as its input at the decision the running macro-action came from, as it
+  was when acting; a trace starts its squeezed sequence from that state (R2D2); the
+  target network starts from the same state. ``burn_in`` K > 0 runs the first K
+  decision points of each sequence only to refresh that state (no loss, no gradient);
+* ``"zero"``: the reference's rule, a trace starts from the zero state wherever it
+  lies in its episode (training then sees states acting never has).
 
 Notes on this implementation
 ----------------------------
@@ -69,6 +37,10 @@ Notes on this implementation
   passes the ignored actions of running agents would corrupt the replay).
 * A macro-action still running at the episode's end is closed there, with its partial
   discounted reward (see :mod:`learners.replay`, "End-of-episode rule").
+* Hysteresis (``cfg.hysteresis_form``): ``"scaled_td"`` (the reference) scales a
+  negative TD error by h before squaring, ``loss = max(h*delta, delta)^2``, so a negative
+  error weighs h^2 (the 0.2 -> 0.4 ramp: 0.04 -> 0.16); ``"weighted_loss"`` weights the
+  squared error by h instead (a different, milder learner: 0.2 -> 0.4).
 """
 
 from __future__ import annotations
@@ -81,7 +53,7 @@ import numpy as np
 import torch
 
 from learners.networks import Hidden
-from learners.replay import EpisodeReplay, _rng_state, _set_rng_state
+from learners.replay import EpisodeReplay, TickBatch, _rng_state, _set_rng_state
 
 #: Adam options: the fused kernel (one call for all parameters) where this torch has it on
 #: the CPU, else the multi-tensor ("foreach") one; both compute the same update.
@@ -139,11 +111,19 @@ class Learner(abc.ABC):
         self.batch_size, self.trace_len = int(cfg.batch_size), int(cfg.trace_len)
         self.grad_clip = float(cfg.grad_clip)
         self.device = torch.device(cfg.device)
+        self.trace_state = str(getattr(cfg, "trace_state", "stored"))
+        self.burn_in = int(getattr(cfg, "burn_in", 0))
+        self.hysteresis_form = str(getattr(cfg, "hysteresis_form", "scaled_td"))
+        #: the replay keeps the acting recurrent states (traces shorter than episodes
+        #: under the "stored" rule); else every trace starts from the zero state.
+        self.stores_state = self.trace_len > 0 and self.trace_state == "stored"
         act_seed, replay_seed, init_seed = np.random.SeedSequence(int(cfg.seed)).generate_state(3)
         self.rng = np.random.default_rng(int(act_seed))
         self.replay = EpisodeReplay(list(spec.obs_dims), list(spec.n_actions),
                                     max_len=spec.horizon, capacity=int(cfg.replay_capacity),
-                                    gamma=self.gamma, seed=int(replay_seed))
+                                    gamma=self.gamma, seed=int(replay_seed),
+                                    hidden_shape=self._state_shape() if self.stores_state
+                                    else None)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(init_seed))
             self._build()
@@ -152,6 +132,20 @@ class Learner(abc.ABC):
     @abc.abstractmethod
     def _build(self) -> None:
         """Implemented by each algorithm."""
+
+    def _state_shape(self) -> tuple[int, int]:
+        """Shape of the recurrent state kept per tick: (networks, values per network),
+        values = ``h`` then ``c`` for an LSTM, ``h`` for a GRU."""
+        k = 2 if self.cfg.rnn_type == "lstm" else 1
+        return (self._n_recurrent(), k * int(self.cfg.rnn_hidden))
+
+    @abc.abstractmethod
+    def _n_recurrent(self) -> int:
+        """Recurrent networks whose state is kept (agents for Dec, 1 for Cen)."""
+
+    @abc.abstractmethod
+    def _acting_state(self) -> np.ndarray:
+        """[networks, values]: each network's input state at its latest decision."""
 
     def net_kwargs(self) -> dict[str, Any]:
         """Network sizes from the config (see :class:`learners.networks.RecurrentQNet`)."""
@@ -192,7 +186,8 @@ class Learner(abc.ABC):
             next_mask=np.concatenate([action_mask(next_infos[a], n)
                                       for a, n in zip(agents, self.spec.n_actions)]),
             terminated=bool(_first(terminated))
-            or (not self.cfg.bootstrap_truncation and bool(_first(truncated))))
+            or (not self.cfg.bootstrap_truncation and bool(_first(truncated))),
+            hidden=self._acting_state() if self.stores_state else None)
 
     def end_episode(self) -> None:
         """Close the current episode in the replay (call once after its last ``record``)."""
@@ -202,9 +197,41 @@ class Learner(abc.ABC):
         """At least ``batch_size`` ticks of complete episodes are stored."""
         return self.replay.n_ticks >= self.batch_size
 
-    @abc.abstractmethod
     def train_step(self, hysteresis: float = 1.0) -> dict[str, float] | None:
+        """One gradient update on a sampled batch (None while the replay is too small)."""
+        if not self.ready_to_train():
+            return None
+        b = self.batch()
+        loss, stats = self.batch_loss(b, hysteresis)
+        self._optimise(loss, self._optimiser())
+        return stats
+
+    def batch(self) -> dict[str, Any]:
+        """A sampled batch of traces, squeezed (see the algorithm's ``squeeze``)."""
+        return self.squeeze(self.replay.sample(self.batch_size, self.trace_len))
+
+    @abc.abstractmethod
+    def squeeze(self, tb: TickBatch) -> dict[str, Any]:
         """Implemented by each algorithm."""
+
+    @abc.abstractmethod
+    def batch_loss(self, b: dict[str, Any], hysteresis: float
+                   ) -> tuple[torch.Tensor, dict[str, float]]:
+        """Implemented by each algorithm: the loss to minimise on batch ``b`` and its
+        statistics (``"loss"``: the loss per network, as logged)."""
+
+    @abc.abstractmethod
+    def _optimiser(self) -> torch.optim.Optimizer:
+        """Implemented by each algorithm."""
+
+    def start_state(self, rows: np.ndarray, n: int) -> torch.Tensor | None:
+        """The stored acting state at ring ``rows`` ([n * B], network-major) as
+        [n, B, values] (None: the zero state, when the replay keeps none)."""
+        if not self.stores_state:
+            return None
+        B = len(rows) // n
+        h = self.replay.hidden[rows.reshape(n, B), np.arange(n)[:, None]]   # [n, B, S]
+        return torch.from_numpy(h).to(self.device)
 
     @abc.abstractmethod
     def sync_target(self) -> None:
@@ -264,19 +291,48 @@ class Learner(abc.ABC):
     def _clip_gradients(self, max_norm: float) -> None:
         """Implemented by each algorithm."""
 
-    def _explore_or_greedy(self, q: torch.Tensor, allowed: np.ndarray, epsilon: float) -> int:
-        """Epsilon-greedy index over the ``allowed`` entries of ``q`` (1-D)."""
-        explore = self.rng.random() < epsilon
-        if explore:
+    def _explore_or_greedy(self, q: torch.Tensor, allowed: np.ndarray, epsilon: float,
+                           rng: np.random.Generator | None = None) -> int:
+        """Epsilon-greedy index over the ``allowed`` entries of ``q`` (1-D); the draws come
+        from ``rng`` (default: the training stream); ``epsilon <= 0`` draws nothing."""
+        rng = self.rng if rng is None else rng
+        if epsilon > 0 and rng.random() < epsilon:
             idx = np.flatnonzero(allowed)
-            return int(idx[self.rng.integers(len(idx))])
+            return int(idx[rng.integers(len(idx))])
         return int(torch.where(torch.from_numpy(allowed), q, -torch.inf).argmax())
 
 
-def hysteretic_weight(td: torch.Tensor, hysteresis: float) -> torch.Tensor:
-    """Hysteretic learning as a per-sample loss weight: ``hysteresis`` (the smaller rate
-    beta/alpha) where the TD error ``y - Q`` is negative, 1 where it is positive or zero."""
-    return torch.where(td < 0, torch.full_like(td, hysteresis), torch.ones_like(td))
+HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
+
+
+def hysteretic_square(td: torch.Tensor, hysteresis: float,
+                      form: str = "scaled_td") -> torch.Tensor:
+    """The per-sample hysteretic squared TD error (``td = y - Q``).
+
+    * ``"scaled_td"`` (the reference): ``max(h * td, td)^2``: a negative error is scaled
+      by h before squaring, so it weighs ``h**2`` (h = 0.2 -> 0.04);
+    * ``"weighted_loss"``: ``h * td^2`` for a negative error (it weighs h).
+
+    Positive and zero errors weigh 1 in both; h = 1 is plain squared error.
+    """
+    if form == "scaled_td":
+        return torch.maximum(hysteresis * td, td).square()
+    if form == "weighted_loss":
+        w = torch.where(td.detach() < 0, torch.full_like(td, hysteresis), torch.ones_like(td))
+        return w * td.square()
+    raise ValueError(f"hysteresis_form={form!r} is not allowed; choose one of "
+                     f"{list(HYSTERESIS_FORMS)}")
+
+
+def hysteretic_weight(td: torch.Tensor, hysteresis: float,
+                      form: str = "scaled_td") -> torch.Tensor:
+    """The factor on the squared error of each sample: ``h**2`` (``"scaled_td"``) or h
+    (``"weighted_loss"``) where ``td`` is negative, 1 elsewhere."""
+    neg = hysteresis ** 2 if form == "scaled_td" else hysteresis
+    if form not in HYSTERESIS_FORMS:
+        raise ValueError(f"hysteresis_form={form!r} is not allowed; choose one of "
+                         f"{list(HYSTERESIS_FORMS)}")
+    return torch.where(td < 0, torch.full_like(td, neg), torch.ones_like(td))
 
 
 def masked_argmax(q: torch.Tensor, allowed: torch.Tensor) -> torch.Tensor:
@@ -287,7 +343,8 @@ def masked_argmax(q: torch.Tensor, allowed: torch.Tensor) -> torch.Tensor:
 def semi_mdp_double_q_loss(q: torch.Tensor, q_target: torch.Tensor, act: torch.Tensor,
                            ret: torch.Tensor, tau: torch.Tensor, boot: torch.Tensor,
                            allowed_next: torch.Tensor, valid: torch.Tensor, gamma: float,
-                           hysteresis: float) -> tuple[torch.Tensor, dict[str, float]]:
+                           hysteresis: float, form: str = "scaled_td"
+                           ) -> tuple[torch.Tensor, dict[str, float]]:
     """Per-sample losses of eq. 2 (Dec) and eq. 4-6 (Cen) over a squeezed batch.
 
     ``q``/``q_target`` [..., K+1, A]: online/target Q over the squeezed inputs (one pass,
@@ -298,8 +355,8 @@ def semi_mdp_double_q_loss(q: torch.Tensor, q_target: torch.Tensor, act: torch.T
     held to their macro-action where the target asks for it).
 
     ``y = r^c + boot * gamma^tau * Q^-(h', argmax_{m' allowed} Q(h', m'))`` (Double DQN);
-    returns ``w * (y - Q(h, m))^2 * valid`` [..., K] with the hysteretic weight ``w``
-    (the caller averages) and statistics.
+    returns the hysteretic squared error of ``delta = y - Q(h, m)`` times ``valid``
+    [..., K] (:func:`hysteretic_square`, ``form``; the caller averages) and statistics.
     """
     q_taken = q[..., :-1, :].gather(-1, act.unsqueeze(-1)).squeeze(-1)
     with torch.no_grad():
@@ -307,12 +364,41 @@ def semi_mdp_double_q_loss(q: torch.Tensor, q_target: torch.Tensor, act: torch.T
         q_next = q_target[..., 1:, :].gather(-1, best.unsqueeze(-1)).squeeze(-1)
         y = ret + boot * gamma ** tau * q_next
     td = y - q_taken
-    w = hysteretic_weight(td.detach(), hysteresis) * valid
     n = valid.sum().clamp(min=1)
     stats = {"q": float((q_taken.detach() * valid).sum() / n),
              "td_abs": float((td.detach().abs() * valid).sum() / n),
              "samples": float(valid.sum())}
-    return w * td.square(), stats
+    return hysteretic_square(td, hysteresis, form) * valid, stats
+
+
+def split_state(h: torch.Tensor | None, rnn_type: str) -> Any:
+    """A stored state ``[..., values]`` as the network's recurrent state: ``(h, c)`` for
+    an LSTM (values = ``h`` then ``c``), ``h`` for a GRU; None stays None (zero state)."""
+    if h is None:
+        return None
+    if rnn_type == "lstm":
+        a, b = h.chunk(2, -1)
+        return a.contiguous(), b.contiguous()
+    return h.contiguous()
+
+
+def join_state(h: Any, size: int) -> np.ndarray:
+    """A network's recurrent state (None = zero) as values ``[..., size]`` (``h`` then ``c``)."""
+    if h is None:
+        return np.zeros(size, np.float32)
+    parts = h if isinstance(h, tuple) else (h,)
+    return torch.cat([p.reshape(-1) for p in parts]).cpu().numpy()
+
+
+def unroll(net: torch.nn.Module, x: torch.Tensor, h0: Any, burn_in: int) -> torch.Tensor:
+    """Q over the steps ``burn_in..`` of the squeezed sequence ``x`` [..., K+1, D] from
+    the start state ``h0``: the first ``burn_in`` steps only advance the state (no
+    gradient flows through them)."""
+    if burn_in <= 0:
+        return net(x, h0)[0]
+    with torch.no_grad():
+        _, h = net(x[..., :burn_in, :], h0)
+    return net(x[..., burn_in:, :], h)[0]
 
 
 def make_learner(cfg: Any, spec: EnvSpec) -> Learner:

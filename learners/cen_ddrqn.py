@@ -17,7 +17,10 @@ No bootstrap after termination. Acting uses the conditional restriction for both
 variants (the running agents' components are fixed by the world; the argmax is over the
 ready agents'), so the two variants differ in the target only, as in the paper's
 ablation. The joint recurrent state advances at the ticks where any agent is ready,
-which are exactly the steps of the squeezed joint sequence.
+which are exactly the steps of the squeezed joint sequence; a training sequence starts
+from the state the network held at its first step (zero for whole episodes, the stored
+acting state under ``trace_state="stored"``, zero mid-episode only under ``"zero"``;
+see :mod:`learners.base`). No hysteresis in any default (the paper's Cen has none).
 
 The restriction is a boolean mask ``[M, J]`` built by broadcasting each agent's allowed
 set through a precomputed joint-index table (:func:`joint_allowed`); the restricted
@@ -37,11 +40,14 @@ from learners.base import (
     EnvSpec,
     Learner,
     action_mask,
+    join_state,
     load_hidden,
     masked_argmax,
     save_hidden,
     semi_mdp_double_q_loss,
+    split_state,
     to_tensors,
+    unroll,
 )
 from learners.networks import RecurrentQNet
 from learners.replay import TickBatch, squeeze_positions, squeezed_inputs, take
@@ -118,32 +124,42 @@ class CenDDRQN(Learner):
     # ------------------------------------------------------------------ acting
     def reset_episode(self) -> None:
         self.hidden = None
+        self._h_in = np.zeros(self._state_shape(), np.float32)
+
+    def _n_recurrent(self) -> int:
+        return 1
+
+    def _acting_state(self) -> np.ndarray:
+        return self._h_in.copy()
 
     @torch.no_grad()
-    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict],
-            epsilon: float) -> dict[str, int]:
+    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict], epsilon: float,
+            rng: np.random.Generator | None = None) -> dict[str, int]:
         """Epsilon-greedy joint macro-action over the ready agents, the running ones fixed."""
         agents = self.spec.agents
         ready = [bool(infos[a]["mac_done"]) for a in agents]
         running = {a: int(infos[a]["cur_mac"]) for a, r in zip(agents, ready) if not r}
         if not any(ready):  # nobody decides: the joint recurrent state does not advance
             return running
+        if self.stores_state:    # the state this joint decision starts from
+            self._h_in[0] = join_state(self.hidden, self._h_in.shape[1])
         x = np.concatenate([np.asarray(obs[a], np.float32).ravel() for a in agents])
         q, self.hidden = self.net(torch.from_numpy(x).to(self.device).view(1, 1, -1), self.hidden)
         fixed = np.array([-1 if r else int(infos[a]["cur_mac"]) for a, r in zip(agents, ready)])
         masks = [action_mask(infos[a], n) for a, n in zip(agents, self.spec.n_actions)]
         allowed = conditional_allowed(fixed, masks, self.table)
-        j = self._explore_or_greedy(q.view(-1).cpu(), allowed, epsilon)
+        j = self._explore_or_greedy(q.view(-1).cpu(), allowed, epsilon, rng)
         comps = self.table[j]
         return {a: (int(comps[i]) if ready[i] else running[a]) for i, a in enumerate(agents)}
 
     # ---------------------------------------------------------------- training
-    def squeeze_joint(self, tb: TickBatch) -> dict[str, torch.Tensor]:
+    def squeeze(self, tb: TickBatch) -> dict[str, torch.Tensor]:
         """The squeezed joint sequences (Mac-JERTs): ticks where any agent's macro-action
         closed, moved to the front. Returns ``x`` [B, K+1, sum(obs_dims)] and per kept tick
         ``act`` (joint index), ``ret`` (joint r^c), ``tau``, ``boot``, ``allowed_next``
-        [B, K, J] (eq. 6 or eq. 5 restriction), ``valid``."""
-        pos, valid = squeeze_positions(tb.closed.any(-1))
+        [B, K, J] (eq. 6 or eq. 5 restriction), ``valid``, ``row`` (ring rows, numpy),
+        and ``h0``, the start state of each sequence (None = zero)."""
+        pos, valid = squeeze_positions(tb.closed.any(-1), self.burn_in + 1)
         x = squeezed_inputs(tb.obs, tb.next_obs, pos)
         act = take(tb.act, pos)                       # [B, K, N]
         done = take(tb.done, pos)                     # [B, K, N]
@@ -155,24 +171,39 @@ class CenDDRQN(Learner):
             fixed = np.full_like(act, -1)
             masks = [np.where(done[..., i, None], m, True) for i, m in enumerate(masks)]
         allowed = conditional_allowed(fixed, masks, self.table)
-        return to_tensors(self.device, x=x, act=joint_index(act, self.spec.n_actions),
-                          ret=take(tb.ret_cen, pos), tau=take(tb.tau_cen, pos),
-                          boot=~take(tb.term, pos), allowed_next=allowed, valid=valid)
+        b = to_tensors(self.device, x=x, act=joint_index(act, self.spec.n_actions),
+                       ret=take(tb.ret_cen, pos), tau=take(tb.tau_cen, pos),
+                       boot=~take(tb.term, pos), allowed_next=allowed, valid=valid)
+        b["row"] = take(tb.row, pos)
+        h0 = self.start_state(b["row"][:, 0], 1)
+        b["h0"] = split_state(h0, self.cfg.rnn_type)
+        return b
 
-    def train_step(self, hysteresis: float = 1.0) -> dict[str, float] | None:
-        """One update of the joint network (eq. 4 with the target of eq. 5 or 6)."""
-        if not self.ready_to_train():
-            return None
-        b = self.squeeze_joint(self.replay.sample(self.batch_size, self.trace_len))
-        q, _ = self.net(b["x"])
+    #: the former name of :meth:`squeeze`.
+    squeeze_joint = squeeze
+
+    def q_values(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Online and target Q [B, K+1-burn_in, J] of the squeezed batch ``b`` from its
+        start states (the first ``burn_in`` steps only advance the state)."""
+        q = unroll(self.net, b["x"], b["h0"], self.burn_in)
         with torch.no_grad():
-            q_target, _ = self.target_net(b["x"])
+            q_target = self.target_net(b["x"], b["h0"])[0][:, self.burn_in:]
+        return q, q_target
+
+    def batch_loss(self, b: dict[str, torch.Tensor], hysteresis: float
+                   ) -> tuple[torch.Tensor, dict[str, float]]:
+        """Eq. 4 with the target of eq. 5 or 6, the mean over the squeezed samples."""
+        q, q_target = self.q_values(b)
+        k = self.burn_in
         per_sample, stats = semi_mdp_double_q_loss(
-            q, q_target, b["act"], b["ret"], b["tau"], b["boot"], b["allowed_next"],
-            b["valid"], self.gamma, hysteresis)
-        loss = per_sample.sum() / b["valid"].sum().clamp(min=1)
-        self._optimise(loss, self.optimiser)
-        return {"loss": float(loss.detach()), **stats}
+            q, q_target, *(b[n][:, k:] for n in ("act", "ret", "tau", "boot", "allowed_next",
+                                                  "valid")),
+            self.gamma, hysteresis, self.hysteresis_form)
+        loss = per_sample.sum() / b["valid"][:, k:].sum().clamp(min=1)
+        return loss, {"loss": float(loss.detach()), **stats}
+
+    def _optimiser(self) -> torch.optim.Optimizer:
+        return self.optimiser
 
     def _clip_gradients(self, max_norm: float) -> None:
         torch.nn.utils.clip_grad_norm_(self.net.parameters(), max_norm)

@@ -25,6 +25,14 @@ import yaml
 ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn")
 BACKENDS = ("mujoco", "abstract")
 RNN_TYPES = ("lstm", "gru")
+#: where a training trace shorter than its episode starts its recurrent state.
+TRACE_STATES = ("stored", "zero")
+#: how the hysteretic factor h enters the loss (see learners.base.hysteretic_square).
+HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
+#: the hysteresis ramp of each algorithm when the config leaves it out (None): the
+#: authors' 0.2 -> 0.4 for the decentralised learners, none (1.0) for Cen-DDRQN.
+DEFAULT_HYSTERESIS = {"dec-hddrqn": (0.2, 0.4), "dec-hdrqn": (0.2, 0.4),
+                      "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0)}
 DEVICES = ("cpu", "cuda")
 
 #: algorithms whose agents act with primitive actions (every tick is a decision point).
@@ -56,9 +64,22 @@ class Config:
     lr: float = 1e-3
     #: traces per batch.
     batch_size: int = 32
-    #: ticks per sampled trace; 0 = whole episodes.
+    #: ticks per sampled trace; 0 = whole episodes (each starts at its episode's start
+    #: from the zero state, as acting does: exact).
     trace_len: int = 4
-    #: replay size, in ticks of joint experience.
+    #: the recurrent state a trace shorter than its episode starts from: "stored" = the
+    #: state each network held when acting at the trace's first decision, kept in the
+    #: replay (R2D2; training then computes the acting Q-values); "zero" = the zero
+    #: state mid-episode, as the reference does (trained nearly memoryless, acts with
+    #: memory). No effect with trace_len 0.
+    trace_state: str = "stored"
+    #: decision points at the start of each trace (per agent for Dec, joint for Cen) that
+    #: only advance the recurrent state from its start value: no loss, no gradient.
+    burn_in: int = 0
+    #: replay size in ticks of joint experience (one trace start per tick, as the
+    #: reference counts it), whatever the episode lengths: the oldest whole episode is
+    #: dropped to make room, so a full replay holds between replay_capacity - horizon + 1
+    #: and replay_capacity ticks. Must be at least the horizon.
     replay_capacity: int = 100_000
     #: ticks between gradient updates.
     train_every: int = 5
@@ -80,9 +101,14 @@ class Config:
     eps_decay_episodes: int = 4000
     #: episodes at ``eps_start`` (and ``hysteresis_start``) before the decay begins.
     eps_hold_episodes: int = 0
-    #: hysteretic factor: the learning-rate multiplier on negative TD errors (1.0 = none).
-    hysteresis_start: float = 0.2
-    hysteresis_end: float = 0.4
+    #: hysteretic factor h on negative TD errors (1.0 = none); null = the algorithm's
+    #: default (DEFAULT_HYSTERESIS: 0.2 -> 0.4 for Dec, none for Cen).
+    hysteresis_start: float | None = None
+    hysteresis_end: float | None = None
+    #: "scaled_td" (the reference): loss = max(h*delta, delta)^2, a negative TD error
+    #: weighs h^2 (0.2 -> 0.4 means 0.04 -> 0.16); "weighted_loss": h * delta^2, it
+    #: weighs h.
+    hysteresis_form: str = "scaled_td"
 
     # --- networks: MLP(mlp_sizes) -> RNN(rnn_hidden) -> MLP(head_size) -> Q(actions)
     mlp_sizes: tuple = (32, 32)
@@ -119,6 +145,8 @@ class Config:
         _choice("backend", self.backend, BACKENDS)
         _choice("rnn_type", self.rnn_type, RNN_TYPES)
         _choice("device", self.device, DEVICES)
+        _choice("trace_state", self.trace_state, TRACE_STATES)
+        _choice("hysteresis_form", self.hysteresis_form, HYSTERESIS_FORMS)
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
         if self.init_from is not None and not self.init_from.strip():
@@ -129,8 +157,8 @@ class Config:
                      "target_update_every", "eval_every", "eval_episodes", "rnn_hidden",
                      "head_size", "torch_threads"):
             _at_least(name, getattr(self, name), 1)
-        for name in ("seed", "trace_len", "eps_decay_episodes", "eps_hold_episodes",
-                     "checkpoint_every"):
+        for name in ("seed", "trace_len", "burn_in", "eps_decay_episodes",
+                     "eps_hold_episodes", "checkpoint_every"):
             _at_least(name, getattr(self, name), 0)
         if self.grid_size is not None:
             _at_least("grid_size", self.grid_size, 1)
@@ -144,7 +172,7 @@ class Config:
             raise ValueError(f"grad_clip={self.grad_clip!r} must be >= 0 (0 = off)")
         for name in ("eps_start", "eps_end", "hysteresis_start", "hysteresis_end"):
             v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
+            if v is not None and not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name}={v!r} must be in [0, 1]")
         if not self.mlp_sizes or any(s < 1 for s in self.mlp_sizes):
             raise ValueError(
@@ -161,6 +189,14 @@ class Config:
                 )
 
     # ------------------------------------------------------------- derived
+    @property
+    def hysteresis_schedule(self) -> tuple[float, float]:
+        """(start, end) of the hysteretic factor: the fields, or where null the
+        algorithm's default (:data:`DEFAULT_HYSTERESIS`)."""
+        start, end = DEFAULT_HYSTERESIS[self.algo]
+        return (start if self.hysteresis_start is None else self.hysteresis_start,
+                end if self.hysteresis_end is None else self.hysteresis_end)
+
     @property
     def action_kind(self) -> str:
         """``"primitive"`` for the primitive-action baseline, else ``"macro"``."""

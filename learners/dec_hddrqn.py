@@ -9,19 +9,18 @@ minimises eq. 2 there only:
     y_i = r^c + gamma^tau * Q_{theta_i^-}(h', argmax_{m'} Q_{theta_i}(h', m'))
 
 with ``r^c = sum_{t=t_m}^{t_m+tau-1} gamma^(t-t_m) r_t`` (eq. 1's accumulated reward,
-kept by the replay) and no bootstrap after termination. Hysteretic learning: the loss of
-a sample with a negative TD error ``y - Q`` is weighted by the hysteresis factor
-(``beta / alpha``), the others by 1.
+kept by the replay) and no bootstrap after termination. Hysteretic learning, as the
+reference computes it (``hysteresis_form="scaled_td"``): the TD error ``delta = y - Q``
+is scaled by the factor h when negative, then squared, ``loss = max(h*delta, delta)^2``,
+so negative errors weigh h^2 (``"weighted_loss"``: h).
 
 Recurrent-state rule (acting = training = evaluation): agent i's LSTM state advances
 only at its decision points, i.e. the ticks it reads a new macro-observation; the
-squeezed training sequence is exactly that sequence of macro-observations. With whole
-episodes (``trace_len=0``) every training sequence also starts where acting starts, from
-the zero state at the episode's first tick; short random traces (the paper's
-``trace_len=4``) start from the zero state in the middle of episodes, states the acting
-network never has (on Box Pushing 10x10 this is the difference between reaching the
-optimum in a few hundred episodes and not reaching it in 4000; see
-``eval/bench/learning.py``).
+squeezed training sequence is exactly that sequence of macro-observations, started
+from the state the agent held at the first of them: the zero state for whole episodes
+(``trace_len=0``), the state stored while acting for shorter traces
+(``trace_state="stored"``, optionally with ``burn_in``), or, only where asked for, the
+zero state in mid-episode as the reference does (``trace_state="zero"``).
 """
 
 from __future__ import annotations
@@ -37,10 +36,13 @@ from learners.base import (
     EnvSpec,
     Learner,
     action_mask,
+    join_state,
     load_hidden,
     save_hidden,
     semi_mdp_double_q_loss,
+    split_state,
     to_tensors,
+    unroll,
 )
 from learners.networks import AgentQNets, Hidden
 from learners.replay import TickBatch, squeeze_positions, squeezed_inputs, take
@@ -66,10 +68,17 @@ class DecHDDRQN(Learner):
     # ------------------------------------------------------------------ acting
     def reset_episode(self) -> None:
         self.hidden: list[Hidden | None] = [None] * self.spec.n_agents
+        self._h_in = np.zeros(self._state_shape(), np.float32)
+
+    def _n_recurrent(self) -> int:
+        return self.spec.n_agents
+
+    def _acting_state(self) -> np.ndarray:
+        return self._h_in.copy()
 
     @torch.no_grad()
-    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict],
-            epsilon: float) -> dict[str, int]:
+    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict], epsilon: float,
+            rng: np.random.Generator | None = None) -> dict[str, int]:
         """Epsilon-greedy macro-actions of the ready agents; the others send ``cur_mac``."""
         out: dict[str, int] = {}
         D = self.nets.in_dim
@@ -78,25 +87,30 @@ class DecHDDRQN(Learner):
             if not info["mac_done"]:  # still running: no decision, no recurrent step
                 out[a] = int(info["cur_mac"])
                 continue
+            if self.stores_state:     # the state this decision starts from
+                self._h_in[i] = join_state(self.hidden[i], self._h_in.shape[1])
             x = np.zeros(D, np.float32)
             x[:self.spec.obs_dims[i]] = np.asarray(obs[a], np.float32).ravel()
             q, self.hidden[i] = self.nets(torch.from_numpy(x).to(self.device).view(1, 1, 1, D),
                                           self.hidden[i], agent=i)
             n = self.spec.n_actions[i]
-            out[a] = self._explore_or_greedy(q.view(-1)[:n].cpu(), action_mask(info, n), epsilon)
+            out[a] = self._explore_or_greedy(q.view(-1)[:n].cpu(), action_mask(info, n),
+                                             epsilon, rng)
         return out
 
     # ---------------------------------------------------------------- training
-    def squeeze_agents(self, tb: TickBatch) -> dict[str, torch.Tensor]:
+    def squeeze(self, tb: TickBatch) -> dict[str, torch.Tensor]:
         """Every agent's squeezed sequences (Mac-CERTs), stacked on a leading agent axis.
 
         Agent g keeps the ticks where its own macro-action closed (terminated, or the
         episode ended), moved to the front of each trace (one squeeze for all agents).
-        Returns ``x`` [G, B, K+1, obs_dim] and, per kept tick [G, B, K], ``act``, ``ret``
-        (r^c), ``tau``, ``boot``, ``valid`` and ``allowed_next`` [G, B, K, n_actions].
-        A macro-action closed by a truncation while still running keeps itself in the
-        bootstrap (``allowed_next`` = that macro-action only). Observation and action
-        axes are zero-padded to the widest agent.
+        Returns ``x`` [G, B, K+1, obs_dim], per kept tick [G, B, K] ``act``, ``ret``
+        (r^c), ``tau``, ``boot``, ``valid``, ``allowed_next`` [G, B, K, n_actions] and
+        ``row`` (ring rows, numpy), and ``h0`` (the start state of each sequence, see
+        the module docstring; None = zero). A macro-action closed by a truncation while
+        still running keeps itself in the bootstrap (``allowed_next`` = that
+        macro-action only). Observation and action axes are zero-padded to the widest
+        agent.
         """
         G, (B, L) = self.spec.n_agents, tb.valid.shape
         rp, nets = self.replay, self.nets
@@ -104,7 +118,7 @@ class DecHDDRQN(Learner):
         def agent_major(a: np.ndarray) -> np.ndarray:   # [B, L, G, ...] -> [G*B, L, ...]
             return np.moveaxis(a, 2, 0).reshape(G * B, L, *a.shape[3:])
 
-        pos, valid = squeeze_positions(agent_major(tb.closed))
+        pos, valid = squeeze_positions(agent_major(tb.closed), self.burn_in + 1)
         obs = agent_major(_split_pad(tb.obs, rp.obs_slices, nets.in_dim))
         next_obs = agent_major(_split_pad(tb.next_obs, rp.obs_slices, nets.in_dim))
         act = take(agent_major(tb.act), pos)
@@ -112,29 +126,45 @@ class DecHDDRQN(Learner):
         masks = take(agent_major(_split_pad(tb.next_mask, rp.mask_slices, nets.n_actions)), pos)
         keep = np.arange(nets.n_actions) == act[..., None]
         K = pos.shape[1]
+        rows = np.tile(tb.row, (G, 1))
         out = {"x": squeezed_inputs(obs, next_obs, pos), "act": act,
                "ret": take(agent_major(tb.ret_dec), pos), "tau": take(agent_major(tb.tau_dec), pos),
                "boot": ~take(np.repeat(tb.term[None], G, 0).reshape(G * B, L), pos),
                "allowed_next": np.where(done[..., None], masks, keep), "valid": valid}
         out = {k: v.reshape(G, B, K + (k == "x"), *v.shape[2:]) for k, v in out.items()}
-        return to_tensors(self.device, **out)
+        b = to_tensors(self.device, **out)
+        b["row"] = take(rows, pos).reshape(G, B, K)
+        h0 = self.start_state(b["row"][:, :, 0].reshape(-1), G)
+        b["h0"] = split_state(h0, self.nets.rnn_type)
+        return b
 
-    def train_step(self, hysteresis: float = 1.0) -> dict[str, float] | None:
-        """One update of every agent's network on one concurrent batch (eq. 2); each
-        agent's loss is the mean over its own squeezed samples, the total their sum."""
-        if not self.ready_to_train():
-            return None
-        b = self.squeeze_agents(self.replay.sample(self.batch_size, self.trace_len))
-        q, _ = self.nets(b["x"])
+    #: the former name of :meth:`squeeze`.
+    squeeze_agents = squeeze
+
+    def q_values(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Online and target Q [G, B, K+1-burn_in, A] of the squeezed batch ``b`` from
+        its start states (the first ``burn_in`` steps only advance the state)."""
+        q = unroll(self.nets, b["x"], b["h0"], self.burn_in)
         with torch.no_grad():
-            q_target, _ = self.targets(b["x"])
+            q_target = self.targets(b["x"], b["h0"])[0][:, :, self.burn_in:]
+        return q, q_target
+
+    def batch_loss(self, b: dict[str, torch.Tensor], hysteresis: float
+                   ) -> tuple[torch.Tensor, dict[str, float]]:
+        """Eq. 2 for every agent on one concurrent batch: each agent's loss is the mean
+        over its own squeezed samples, the total their sum."""
+        q, q_target = self.q_values(b)
+        k = self.burn_in
         per_sample, stats = semi_mdp_double_q_loss(
-            q, q_target, b["act"], b["ret"], b["tau"], b["boot"], b["allowed_next"],
-            b["valid"], self.gamma, hysteresis)
-        per_agent = per_sample.sum((1, 2)) / b["valid"].sum((1, 2)).clamp(min=1)
-        loss = per_agent.sum()
-        self._optimise(loss, self.optimiser)
-        return {"loss": float(per_agent.detach().mean()), **stats}
+            q, q_target, *(b[n][:, :, k:] for n in ("act", "ret", "tau", "boot",
+                                                      "allowed_next", "valid")),
+            self.gamma, hysteresis, self.hysteresis_form)
+        valid = b["valid"][:, :, k:]
+        per_agent = per_sample.sum((1, 2)) / valid.sum((1, 2)).clamp(min=1)
+        return per_agent.sum(), {"loss": float(per_agent.detach().mean()), **stats}
+
+    def _optimiser(self) -> torch.optim.Optimizer:
+        return self.optimiser
 
     def _clip_gradients(self, max_norm: float) -> None:
         """Clip each agent's gradient norm on its own (its slice of every stacked weight)."""

@@ -209,6 +209,7 @@ class AgentQNets(nn.Module):
         key = (g, d)
         if key not in cache:
             cls = nn.LSTM if self.rnn_type == "lstm" else nn.GRU
-            cache[key] = cls(g * d, g * self.H, batch_first=True)
+            with torch.random.fork_rng(devices=[]):   # leave the global stream alone
+                cache[key] = cls(g * d, g * self.H, batch_first=True)
         return cache[key]
 

@@ -56,10 +56,13 @@ def greedy_episode(learner: Any, env: Any, gamma: float, seed: int,
     """Run one greedy episode (``act(..., epsilon=0.0)``) of ``learner`` in ``env``.
 
     ``on_tick(env, infos, tick, return_so_far)`` is called after the reset and after
-    every step (for videos). Nothing is recorded into the learner's replay.
+    every step (for videos). Nothing is recorded into the learner's replay, and the
+    learner's training random stream is not touched: ``act`` gets its own stream,
+    seeded from ``seed`` (a greedy act draws nothing from it anyway).
     """
     obs, infos = env.reset(seed=seed)
     learner.reset_episode()
+    rng = np.random.default_rng(seed)
     agent0 = env.possible_agents[0]
     rewards: list[float] = []
     total = 0.0
@@ -67,7 +70,7 @@ def greedy_episode(learner: Any, env: Any, gamma: float, seed: int,
         on_tick(env, infos, 0, 0.0)
     terminated = truncated = False
     while not (terminated or truncated):
-        actions = learner.act(obs, infos, 0.0)
+        actions = learner.act(obs, infos, 0.0, rng=rng)
         obs, rew, terms, truncs, infos = env.step(actions)
         r = float(rew[agent0])
         rewards.append(r)

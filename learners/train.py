@@ -74,8 +74,9 @@ def exploration(cfg: Config, episode: int) -> tuple[float, float]:
     their start values for ``eps_hold_episodes`` episodes, then go linearly to their end
     values over ``eps_decay_episodes``."""
     e = max(0, episode - cfg.eps_hold_episodes)
+    h_start, h_end = cfg.hysteresis_schedule
     return (schedule(cfg.eps_start, cfg.eps_end, e, cfg.eps_decay_episodes),
-            schedule(cfg.hysteresis_start, cfg.hysteresis_end, e, cfg.eps_decay_episodes))
+            schedule(h_start, h_end, e, cfg.eps_decay_episodes))
 
 
 def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | None = None,

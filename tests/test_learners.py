@@ -12,6 +12,7 @@ from test_replay import ACT, DONE, M1, M2, M3, M4, M5, M6, OBS, REW
 
 from learners.base import (
     EnvSpec,
+    hysteretic_square,
     hysteretic_weight,
     make_learner,
     semi_mdp_double_q_loss,
@@ -86,42 +87,160 @@ def test_semi_mdp_double_q_target_by_hand():
     assert per[0, 0].item() == pytest.approx((1.5 + 0.9**3 * 30.0 - 3.0) ** 2, rel=1e-6)
 
 
-def test_hysteresis_weights_negative_td_errors_only():
+def test_hysteresis_reference_form_scales_the_td_error_before_squaring():
+    """The reference: loss = max(h*delta, delta)^2, so a negative error weighs h^2 (its
+    gradient too); the "weighted_loss" option weighs it h."""
     td = torch.tensor([-2.0, -0.1, 0.0, 0.5])
-    assert hysteretic_weight(td, 0.2).tolist() == pytest.approx([0.2, 0.2, 1.0, 1.0])
-    q = torch.tensor([[[5.0], [0.0]], [[-5.0], [0.0]]])      # 2 sequences, 1 kept tick
+    assert hysteretic_square(td, 0.2).tolist() == pytest.approx([0.16, 0.0004, 0.0, 0.25])
+    assert hysteretic_square(td, 0.2, "weighted_loss").tolist() == pytest.approx(
+        [0.8, 0.002, 0.0, 0.25])
+    assert hysteretic_weight(td, 0.2).tolist() == pytest.approx([0.04, 0.04, 1.0, 1.0])
+    assert hysteretic_weight(td, 0.2, "weighted_loss").tolist() == pytest.approx(
+        [0.2, 0.2, 1.0, 1.0])
+    q = torch.tensor([[[5.0], [0.0]], [[-5.0], [0.0]]], requires_grad=True)  # 1 kept tick
     zeros = torch.zeros(2, 1)
-    per, _ = semi_mdp_double_q_loss(q, q, torch.zeros(2, 1, dtype=torch.long), zeros,
-                                    torch.ones(2, 1), zeros, torch.ones(2, 1, 1, dtype=torch.bool),
-                                    torch.ones(2, 1, dtype=torch.bool), 0.9, 0.25)
-    # y = 0: TD -5 (negative, weighted 0.25) and +5 (weight 1)
+    args = (torch.zeros(2, 1, dtype=torch.long), zeros, torch.ones(2, 1), zeros,
+            torch.ones(2, 1, 1, dtype=torch.bool), torch.ones(2, 1, dtype=torch.bool), 0.9, 0.25)
+    per, _ = semi_mdp_double_q_loss(q, q.detach(), *args)
+    # y = 0: TD -5 (negative, scaled by 0.25 then squared) and +5 (weight 1)
+    assert per[:, 0].tolist() == pytest.approx([0.0625 * 25.0, 25.0])
+    per.sum().backward()
+    g = q.grad[:, 0, 0]
+    assert (g[0] / -g[1]).item() == pytest.approx(0.25 ** 2)      # gradients: h^2 : 1
+    per, _ = semi_mdp_double_q_loss(q, q.detach(), *args, form="weighted_loss")
     assert per[:, 0].tolist() == pytest.approx([0.25 * 25.0, 25.0])
+    with pytest.raises(ValueError, match="hysteresis_form='huber'.*scaled_td"):
+        hysteretic_square(td, 0.2, "huber")
 
 
-def test_dec_train_step_loss_equals_a_per_sample_reference():
-    learner = make_learner(cfg(algo="dec-hddrqn", batch_size=3), SPEC)
+def perturb(net: torch.nn.Module, seed: int = 1) -> None:
+    """Make a target network differ from its online network (a swap is then caught)."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.add_(0.5 * torch.randn(p.shape, generator=g))
+
+
+def reference_targets(q, qt, act, ret, tau, boot, allowed, gamma):
+    """y and Q(h, m) of every kept step by plain loops: the online network picks the
+    next action (over the allowed ones), the target network values it."""
+    ys, qs = {}, {}
+    for idx in itertools.product(*(range(n) for n in act.shape)):
+        k = idx[-1]
+        lead = idx[:-1]
+        nq = q[(*lead, k + 1)]
+        choices = [j for j in range(nq.shape[-1]) if allowed[idx][j]]
+        best = max(choices, key=lambda j: float(nq[j]))
+        ys[idx] = float(ret[idx]) + float(boot[idx]) * gamma ** float(tau[idx]) * \
+            float(qt[(*lead, k + 1)][best])
+        qs[idx] = float(q[(*lead, k)][int(act[idx])])
+    return ys, qs
+
+
+@pytest.mark.parametrize("form", ["scaled_td", "weighted_loss"])
+def test_dec_train_step_loss_equals_a_per_sample_reference(form):
+    learner = make_learner(cfg(algo="dec-hddrqn", batch_size=3, hysteresis_form=form), SPEC)
     record_figure(learner, episodes=2)
+    perturb(learner.targets)
     tb = learner.replay.sample(3, 0)
     b = learner.squeeze_agents(tb)
     with torch.no_grad():
         q, _ = learner.nets(b["x"])
         qt, _ = learner.targets(b["x"])
-    expected = []
-    for g in range(2):
-        errs = []
-        for row in range(3):
-            for k in range(b["act"].shape[2]):
-                if not b["valid"][g, row, k]:
+
+    def expected(q, qt):
+        allowed = b["allowed_next"].clone()
+        allowed[..., 6:] = False
+        ys, qs = reference_targets(q, qt, b["act"], b["ret"], b["tau"], b["boot"], allowed, 0.9)
+        per_agent = []
+        for g in range(2):
+            errs = []
+            for idx in ys:
+                if idx[0] != g or not b["valid"][idx]:
                     continue
-                best = int(torch.argmax(q[g, row, k + 1, :6]))
-                y = float(b["ret"][g, row, k]) + float(b["boot"][g, row, k]) * \
-                    0.9 ** float(b["tau"][g, row, k]) * float(qt[g, row, k + 1, best])
-                td = y - float(q[g, row, k, b["act"][g, row, k]])
-                errs.append((0.3 if td < 0 else 1.0) * td * td)
-        expected.append(np.mean(errs))
+                td = ys[idx] - qs[idx]
+                errs.append((max(0.3 * td, td) ** 2) if form == "scaled_td"
+                            else (0.3 if td < 0 else 1.0) * td * td)
+            per_agent.append(np.mean(errs))
+        return float(np.mean(per_agent))
+
     # both stored episodes are the same, so the batch train_step samples is this one
     out = learner.train_step(hysteresis=0.3)
-    assert out["loss"] == pytest.approx(float(np.mean(expected)), rel=1e-5)
+    assert out["loss"] == pytest.approx(expected(q, qt), rel=1e-5)
+    assert abs(expected(qt, q) - out["loss"]) > 1e-3 * out["loss"]   # a swap would show
+
+
+def figure_masks(t: int) -> dict:
+    """Partly closed action masks after tick t (agent a: m(t), m(t+1) closed; b: m(t+3))."""
+    ma, mb = np.ones(6, np.int8), np.ones(6, np.int8)
+    ma[[t % 6, (t + 1) % 6]] = 0
+    mb[(t + 3) % 6] = 0
+    return {"a": ma, "b": mb}
+
+
+@pytest.mark.parametrize("algo", ["cen-ddrqn", "cen-ddrqn-uncond"])
+def test_cen_train_step_with_partly_closed_masks_equals_a_brute_force_reference(algo):
+    """Eq. 6 (running agents keep their macro-action, finished ones choose among their
+    allowed ones) or eq. 5 (running agents may switch), checked joint action by joint
+    action, with a target network that differs from the online one."""
+    learner = make_learner(cfg(algo=algo, batch_size=2), SPEC)
+    for _ in range(2):
+        for t in range(7):
+            info = infos_at(t)
+            for a, m in figure_masks(t).items():
+                info[a]["action_mask"] = m
+            learner.record(obs_at(t), {a: ACT[t][i] for i, a in enumerate(SPEC.agents)},
+                           REW[t], obs_at(t + 1), t == 6, False, info)
+        learner.end_episode()
+    perturb(learner.target_net)
+    b = learner.squeeze(whole_episode(learner))
+    table = joint_table((6, 6))
+    closing = [t for t in range(7) if any(DONE[t]) or t == 6]
+    assert b["valid"][0].sum() == len(closing) == 5
+    for k, t in enumerate(closing):
+        masks = figure_masks(t)
+        for j, (ma, mb) in enumerate(table):
+            ok = []
+            for i, (m, agent) in enumerate(((ma, "a"), (mb, "b"))):
+                if DONE[t][i] or algo == "cen-ddrqn-uncond" and t < 6:
+                    ok.append(bool(masks[agent][m]) if DONE[t][i] else True)
+                else:
+                    ok.append(m == ACT[t][i])     # running: held to its macro-action
+            assert bool(b["allowed_next"][0, k, j]) == all(ok), (t, ma, mb)
+    closed = b["allowed_next"][0, :4]
+    assert 0 < closed.sum() < closed.numel()            # restricted, not all or nothing
+    with torch.no_grad():
+        q, _ = learner.net(b["x"])
+        qt, _ = learner.target_net(b["x"])
+    tb = learner.replay.sample(2, 0)                    # the same episode twice
+    bs = learner.squeeze(tb)
+    ys, qs = reference_targets(q[:1], qt[:1], bs["act"][:1], bs["ret"][:1], bs["tau"][:1],
+                               bs["boot"][:1], bs["allowed_next"][:1], 0.9)
+    want = np.mean([(ys[i] - qs[i]) ** 2 for i in ys if bs["valid"][:1][i]])
+    out = learner.train_step(hysteresis=1.0)
+    assert out["loss"] == pytest.approx(want, rel=1e-5)
+    ys_swapped, _ = reference_targets(qt[:1], q[:1], bs["act"][:1], bs["ret"][:1], bs["tau"][:1],
+                                      bs["boot"][:1], bs["allowed_next"][:1], 0.9)
+    assert any(abs(ys_swapped[i] - ys[i]) > 1e-3 for i in ys if bs["valid"][:1][i])
+
+
+def test_sync_target_copies_the_weights_and_keeps_them_apart():
+    for algo in ("dec-hddrqn", "cen-ddrqn"):
+        learner = make_learner(cfg(algo=algo, lr=1e-2), SPEC)
+        record_figure(learner, episodes=2)
+        online, target = ((learner.nets, learner.targets) if algo == "dec-hddrqn"
+                          else (learner.net, learner.target_net))
+        before = {k: v.clone() for k, v in target.state_dict().items()}
+        for _ in range(3):
+            learner.train_step(0.5)
+        assert all(torch.equal(before[k], v) for k, v in target.state_dict().items())
+        assert not all(torch.equal(before[k], v) for k, v in online.state_dict().items())
+        learner.sync_target()
+        assert all(torch.equal(online.state_dict()[k], v) for k, v in target.state_dict().items())
+        synced = {k: v.clone() for k, v in target.state_dict().items()}
+        learner.train_step(0.5)                           # a copy, not the same tensors
+        assert all(torch.equal(synced[k], v) for k, v in target.state_dict().items())
+        assert not all(torch.equal(synced[k], v) for k, v in online.state_dict().items())
 
 
 def test_cen_squeeze_and_conditional_vs_unconditional_targets():
@@ -173,14 +292,16 @@ def test_truncation_holds_a_running_macro_action_in_the_bootstrap():
         learner.record(obs_at(t), {a: ACT[t][i] for i, a in enumerate(SPEC.agents)},
                        REW[t], obs_at(t + 1), False, t == 2, info)
     learner.end_episode()
-    b = {k: v[1] for k, v in learner.squeeze_agents(whole_episode(learner)).items()}  # agent b
+    sq = learner.squeeze_agents(whole_episode(learner))
+    assert sq.pop("h0") is None                  # whole episodes start from the zero state
+    b = {k: v[1] for k, v in sq.items()}         # agent b
     assert b["valid"][0].tolist() == [True, True]
     assert b["ret"][0].tolist() == pytest.approx([1.0 + 0.9 * 2.0, 4.0])
     assert b["tau"][0].tolist() == [2, 1]
     assert b["boot"][0].tolist() == [1.0, 1.0]
     assert torch.nonzero(b["allowed_next"][0, 1]).flatten().tolist() == [M5]
     assert b["allowed_next"][0, 0].all()
-    a = {k: v[0] for k, v in learner.squeeze_agents(whole_episode(learner)).items()}  # agent a
+    a = {k: v[0] for k, v in sq.items()}         # agent a
     assert a["valid"][0].tolist() == [True, False]          # m1 closed at tick 2 only
     assert a["ret"][0, 0].item() == pytest.approx(1 + 0.9 * 2 + 0.81 * 4)
     assert a["allowed_next"][0, 0].all()                    # a finished: chooses freely

@@ -158,16 +158,58 @@ def test_every_tick_is_covered_by_the_same_number_of_traces():
     np.testing.assert_allclose(counts[ticks] / counts[ticks].mean(), 1.0, atol=0.08)
 
 
+def fill(rp: EpisodeReplay, lengths: list[int]) -> None:
+    """Episodes of the given lengths; obs = 1000 * episode + tick."""
+    for ep, n in enumerate(lengths):
+        for t in range(n):
+            rp.add(np.full(1, 1000 * ep + t), np.array([0]), 1.0, np.full(1, 1000 * ep + t + 1),
+                   np.array([True]), np.ones(2, bool), terminated=(t == n - 1))
+        rp.end_episode()
+
+
+def test_capacity_counts_ticks_with_short_and_long_episodes():
+    """replay_capacity is ticks: 3-tick episodes fill all of it (not capacity // horizon
+    episode slots), and with mixed lengths a full replay holds between capacity -
+    horizon + 1 and capacity ticks, always the newest whole episodes."""
+    rp = EpisodeReplay([1], [2], max_len=40, capacity=99, gamma=0.9)
+    fill(rp, [3] * 50)
+    assert rp.n_ticks == 99 and rp.n_episodes == 33          # episodes 17..49
+    assert rp.sample(64, 0).obs[:, 0, 0].min() == 1000 * 17
+    rng = np.random.default_rng(0)
+    lengths = [int(n) for n in rng.choice([1, 3, 40, 17], size=200)]
+    rp = EpisodeReplay([1], [2], max_len=40, capacity=99, gamma=0.9)
+    for k in range(len(lengths)):
+        fill_one = lengths[k]
+        for t in range(fill_one):
+            rp.add(np.full(1, 1000 * k + t), np.array([0]), 1.0, np.full(1, 0.0),
+                   np.array([True]), np.ones(2, bool), terminated=False)
+        rp.end_episode()
+        kept = 0
+        newest = []
+        for j in range(k, -1, -1):          # the newest whole episodes that fit
+            if kept + lengths[j] > 99:
+                break
+            kept += lengths[j]
+            newest.append(j)
+        assert rp.n_ticks == kept and rp.n_episodes == len(newest)
+        if sum(lengths[:k + 1]) >= 99:
+            assert 99 - 40 + 1 <= rp.n_ticks <= 99
+    starts = sorted(int(v) // 1000 for v in rp.sample(500, 0).obs[:, 0, 0])
+    assert set(starts) == set(newest)
+    with pytest.raises(ValueError, match="capacity=30 ticks must hold at least one whole"):
+        EpisodeReplay([1], [2], max_len=40, capacity=30, gamma=0.9)
+
+
 def test_ring_overwrites_oldest_and_state_dict_round_trips():
-    rp = EpisodeReplay([2], [3], max_len=4, capacity=8, gamma=0.9, seed=1)  # 2 slots
+    rp = EpisodeReplay([2], [3], max_len=4, capacity=8, gamma=0.9, seed=1)
     for ep in range(3):
         for t in range(ep + 2):
             rp.add(np.full(2, 10 * ep + t), np.array([t % 3]), float(t), np.full(2, 10 * ep + t + 1),
                    np.array([t % 2 == 1]), np.ones(3, bool), terminated=(t == ep + 1))
         rp.end_episode()
-    assert rp.slots == 2 and rp.n_episodes == 2
-    assert sorted(rp.length.tolist()) == [3, 4]       # episodes 1 and 2; episode 0 is gone
-    assert rp.obs[0, 0, 0] == 20                        # slot 0 was overwritten by episode 2
+    assert rp.n_episodes == 2 and rp.n_ticks == 7     # 2 + 3 + 4 ticks > 8: episode 0 gone
+    assert sorted(rp.length[rp.length > 0].tolist()) == [3, 4]
+    assert rp.obs[0, 0] == 23                          # row 0 now holds episode 2's last tick
     rp.add(np.zeros(2), np.array([1]), 1.0, np.zeros(2), np.array([False]), np.ones(3, bool),
            terminated=False)                            # an episode in progress
     buf = io.BytesIO()
@@ -191,6 +233,10 @@ def test_bad_arguments_are_named():
         EpisodeReplay([1], [2], max_len=0, capacity=10, gamma=0.9)
     with pytest.raises(ValueError, match="gamma"):
         EpisodeReplay([1], [2], max_len=3, capacity=10, gamma=1.5)
+    with pytest.raises(ValueError, match="keeps recurrent states"):
+        EpisodeReplay([1], [2], max_len=3, capacity=10, gamma=0.9, hidden_shape=(1, 4)).add(
+            np.zeros(1), np.array([0]), 0.0, np.zeros(1), np.array([True]), np.ones(2, bool),
+            False)
     rp = EpisodeReplay([1], [2], max_len=1, capacity=10, gamma=0.9)
     rp.add(np.zeros(1), np.array([0]), 0.0, np.zeros(1), np.array([True]), np.ones(2, bool), False)
     with pytest.raises(ValueError, match="max_len=1"):
