@@ -553,8 +553,14 @@ def test_learning_benchmark_backend_presets_and_hold(tmp_path):
     mj = learning_config("dec-hddrqn", "mujoco", 6, ["seed=4"])
     assert (mj.backend, mj.grid_size, mj.algo, mj.seed) == ("mujoco", 6, "dec-hddrqn", 4)
     ab = learning_config("cen-ddrqn", "abstract", 4, [])
-    assert (ab.backend, ab.trace_len, ab.batch_size) == ("abstract", 0, 16)
-    # a named preset is used as it is (no LEARNING_SETTINGS), then the overrides
+    assert (ab.backend, ab.trace_len, ab.batch_size, ab.trace_state) == (
+        "abstract", 15, 128, "stored")                      # the paper's traces, stored state
+    whole = learning_config("dec-hddrqn", "abstract", 4, [], traces="whole")
+    assert (whole.trace_len, whole.batch_size, whole.bootstrap_truncation) == (0, 16, False)
+    assert learning_config("dec-hddrqn", "mujoco", 6, [], traces="zero").trace_state == "zero"
+    with pytest.raises(ValueError, match="traces='r2d2'"):
+        learning_config("dec-hddrqn", "abstract", 4, [], traces="r2d2")
+    # a named preset, then the overrides
     t2 = learning_config("dec-hddrqn", "mujoco", 6, ["seed=2"], "boxpushing6_mujoco_dec_tick2")
     assert (t2.env_options, t2.eps_hold_episodes, t2.hysteresis_end, t2.seed) == (
         {"decision_tick": 2.0}, 3000, 0.05, 2)
@@ -588,3 +594,115 @@ def test_learning_benchmark_backend_presets_and_hold(tmp_path):
     assert (tmp_path / "runs" / "cen-ddrqn_s0" / "metrics.csv").is_file()
     assert full["episodes"] == 10 and full["last_eval"] == run["last_eval"]
     assert full["hold"]["episodes"] == 20 and full["hold"]["evaluations"] == 1
+
+
+# -------------------------------------------- acting and training see the same Q
+def acting_q_values(learner, env, episodes: int, seed: int = 0) -> dict:
+    """Run random-policy episodes through ``learner.act``/``record`` and note the
+    Q-values the acting network computed at every decision: {(network, tick): Q}, ticks
+    counted over all episodes (= replay rows while the replay does not wrap)."""
+    from learners.rollout import derive_seed
+
+    agents, dec = env.possible_agents, learner.algo.startswith("dec")
+    out, tick = {}, 0
+    for e in range(episodes):
+        obs, infos = env.reset(seed=derive_seed(seed, 0, e))
+        learner.reset_episode()
+        done = False
+        while not done:
+            with torch.no_grad():
+                for i, a in enumerate(agents):
+                    if dec and infos[a]["mac_done"]:
+                        x = torch.zeros(1, 1, 1, learner.nets.in_dim)
+                        x[..., :len(obs[a])] = torch.tensor(np.asarray(obs[a], np.float32))
+                        q, _ = learner.nets(x, learner.hidden[i], agent=i)
+                        out[(i, tick)] = q.view(-1)[:learner.spec.n_actions[i]]
+                if not dec and any(infos[a]["mac_done"] for a in agents):
+                    x = torch.from_numpy(np.concatenate([obs[a] for a in agents]).astype(
+                        np.float32)).view(1, 1, -1)
+                    out[(0, tick)] = learner.net(x, learner.hidden)[0].view(-1)
+            nxt, rew, terms, truncs, ninfos = env.step(learner.act(obs, infos, 1.0))
+            ran = {a: ninfos[a]["cur_mac"] for a in agents}
+            learner.record(obs, ran, rew[agents[0]], nxt, terms[agents[0]], truncs[agents[0]],
+                           ninfos)
+            obs, infos, done = nxt, ninfos, terms[agents[0]] or truncs[agents[0]]
+            tick += 1
+        learner.end_episode()
+    return out
+
+
+def training_vs_acting(learner, acting: dict) -> tuple[float, int]:
+    """Largest |Q_train - Q_act| over every valid step of a sampled batch (the taken
+    step and the next-state step), and how many steps were compared."""
+    b = learner.batch()
+    q = learner.q_values(b)[0].detach()
+    dec = learner.algo.startswith("dec")
+    b.pop("h0")
+    if not dec:                                          # one network: a leading axis of 1
+        q, b = q[None], {k: v[None] for k, v in b.items()}
+    worst, n = 0.0, 0
+    decisions = {}
+    for g, t in acting:
+        decisions.setdefault(g, []).append(t)
+    for g, row, k in zip(*np.nonzero(b["valid"].numpy())):
+        r = int(b["row"][g, row, k])
+        d = max(t for t in decisions[g] if t <= r)      # the decision that chose it
+        nA = acting[(g, d)].numel()
+        worst = max(worst, float((q[g, row, k, :nA] - acting[(g, d)]).abs().max()))
+        n += 1
+        if (g, r + 1) in acting and bool(b["boot"][g, row, k]) and \
+                learner.replay.owner[r + 1] == learner.replay.owner[r]:
+            worst = max(worst, float((q[g, row, k + 1, :nA] - acting[(g, r + 1)]).abs().max()))
+            n += 1
+    return worst, n
+
+
+@pytest.mark.parametrize("algo", ["dec-hddrqn", "cen-ddrqn"])
+def test_training_computes_the_acting_q_values_with_stored_states(algo):
+    """Traces of 3 ticks (episodes run up to 30): under the stored-state rule (and with
+    whole episodes) the Q-values the training pass computes for a decision equal those
+    the acting network computed for it; the reference's zero state does not."""
+    import macmujoco
+
+    env = macmujoco.make("BoxPushing-v0", backend="abstract", grid_size=4, horizon=30)
+    spec = EnvSpec.from_env(env)
+    results = {}
+    for rule, trace_len in (("stored", 3), ("zero", 3), ("stored", 0)):
+        learner = make_learner(cfg(algo=algo, trace_len=trace_len, trace_state=rule,
+                                   batch_size=64, replay_capacity=5000, rnn_hidden=16,
+                                   mlp_sizes=(16,), head_size=16), spec)
+        acting = acting_q_values(learner, env, episodes=6)
+        assert learner.replay.n_ticks < 5000
+        results[(rule, trace_len)] = training_vs_acting(learner, acting)
+    for key, (worst, n) in results.items():
+        assert n > 64, key
+    assert results[("stored", 3)][0] < 1e-5
+    assert results[("stored", 0)][0] < 1e-5
+    assert results[("zero", 3)][0] > 1e-3               # trained on states acting never has
+
+
+def test_burn_in_only_advances_the_state():
+    """burn_in K: the first K squeezed steps run from the stored state without loss and
+    without gradient; the Q-values after them equal those of the full pass."""
+    import macmujoco
+
+    env = macmujoco.make("BoxPushing-v0", backend="abstract", grid_size=4, horizon=30)
+    spec = EnvSpec.from_env(env)
+    for algo in ("dec-hddrqn", "cen-ddrqn"):
+        full = make_learner(cfg(algo=algo, trace_len=8, batch_size=16, replay_capacity=5000), spec)
+        burn = make_learner(cfg(algo=algo, trace_len=8, batch_size=16, replay_capacity=5000,
+                                burn_in=2), spec)
+        acting_q_values(full, env, episodes=3)
+        acting_q_values(burn, env, episodes=3)
+        bf, bb = full.batch(), burn.batch()
+        assert torch.equal(bf["x"][..., :bb["x"].shape[-2], :], bb["x"][..., :bf["x"].shape[-2], :])
+        qf, _ = full.q_values(bf)
+        qb, _ = burn.q_values(bb)
+        steps = min(qf.shape[-2], qb.shape[-2] + 2)
+        torch.testing.assert_close(qb[..., :steps - 2, :], qf[..., 2:steps, :], rtol=1e-5, atol=1e-6)
+        loss, stats = burn.batch_loss(bb, 0.5)
+        valid = bb["valid"][..., 2:]
+        assert stats["samples"] == float(valid.sum()) < float(bb["valid"].sum())
+        loss.backward()
+        net = burn.nets if algo == "dec-hddrqn" else burn.net
+        assert all(p.grad is not None for p in net.parameters())

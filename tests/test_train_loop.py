@@ -176,19 +176,91 @@ def test_run_directory_contents(full_run):
     assert len(raw["metrics"]) == 30
 
 
-def test_eval_return_is_discounted_greedy_return(full_run):
-    """Re-evaluating the final policy with the loop's seeds gives the logged value."""
+def test_eval_return_matches_an_independent_greedy_rollout(full_run):
+    """The logged evaluation equals a greedy rollout written out here: the final
+    networks run by hand (each agent's LSTM stepped at its own decisions, argmax over
+    its allowed macro-actions), rewards discounted per tick."""
     run, _ = full_run
     from eval.evaluate import load_policy
-    from learners.rollout import EVAL_STREAM, greedy_episode
+    from learners.rollout import EVAL_STREAM
     from learners.train import make_env
 
-    cfg, learner, counters = load_policy(run)
+    cfg, learner, _ = load_policy(run)
     env = make_env(cfg)
-    vals = [greedy_episode(learner, env, cfg.gamma,
-                           derive_seed(cfg.seed, EVAL_STREAM, 29, k)).discounted
-            for k in range(cfg.eval_episodes)]
-    assert float(read_rows(run)[-1]["eval_return"]) == pytest.approx(np.mean(vals), abs=1e-12)
+    nets, agents = learner.nets, env.possible_agents
+    vals = []
+    for k in range(cfg.eval_episodes):
+        obs, infos = env.reset(seed=derive_seed(cfg.seed, EVAL_STREAM, 29, k))
+        hidden, total, t, done = [None] * len(agents), 0.0, 0, False
+        while not done:
+            actions = {}
+            for i, a in enumerate(agents):
+                if not infos[a]["mac_done"]:
+                    actions[a] = int(infos[a]["cur_mac"])
+                    continue
+                x = torch.zeros(1, 1, 1, nets.in_dim)
+                x[..., :len(obs[a])] = torch.tensor(np.asarray(obs[a], np.float32))
+                with torch.no_grad():
+                    q, hidden[i] = nets(x, hidden[i], agent=i)
+                q = q.view(-1)[:env.action_space(a).n].numpy().copy()
+                mask = infos[a].get("action_mask")
+                if mask is not None:
+                    q[np.asarray(mask) == 0] = -np.inf
+                actions[a] = int(np.argmax(q))
+            obs, rew, terms, truncs, infos = env.step(actions)
+            total += cfg.gamma ** t * float(rew[agents[0]])
+            t += 1
+            done = bool(terms[agents[0]] or truncs[agents[0]])
+        vals.append(total)
+    assert float(read_rows(run)[-1]["eval_return"]) == pytest.approx(np.mean(vals), abs=1e-9)
+
+
+def test_evaluation_settings_leave_training_bit_for_bit_unchanged(full_run, tmp_path):
+    """Evaluation has its own random stream: other eval_every / eval_episodes give the
+    same training episodes, losses and final networks, replay and RNG states."""
+    run_a, _ = full_run
+    other = TINY.replace(eval_every=3, eval_episodes=1)
+    run_b = tmp_path / "other_eval"
+    Trainer(other, run_b, progress=False, tensorboard=False).train(plot=False, video=False)
+    cols = ("episode", "ticks", "episode_ticks", "train_return", "epsilon", "hysteresis",
+            "loss", "updates")
+    ra, rb = read_rows(run_a), read_rows(run_b)
+    assert [[r[c] for c in cols] for r in ra] == [[r[c] for c in cols] for r in rb]
+    assert [r["episode"] for r in rb if r["eval_return"]][:2] == ["3", "6"]
+    la = ckpt.load(ckpt.latest_checkpoint(run_a))["learner"]
+    lb = ckpt.load(ckpt.latest_checkpoint(run_b))["learner"]
+    for state in (la, lb):
+        state["nets"].pop("hidden")              # the acting state of the last rollout
+    assert_same_state(la, lb)
+
+
+def test_target_network_syncs_every_target_update_every_ticks(tmp_path):
+    """sync_target() runs exactly at the ticks that are multiples of
+    target_update_every, and each sync leaves the target equal to the online network."""
+    from learners.train import default_learner_factory
+
+    calls: list[int] = []
+    holder: dict = {}
+
+    def factory(cfg, env):
+        learner = default_learner_factory(cfg, env)
+        sync = learner.sync_target
+
+        def counted():
+            sync()
+            calls.append(holder["trainer"].ticks)
+            for k, v in learner.targets.state_dict().items():
+                assert torch.equal(v, learner.nets.state_dict()[k])
+        learner.sync_target = counted
+        return learner
+
+    cfg = TINY.replace(episodes=6, target_update_every=37, checkpoint_every=0)
+    trainer = Trainer(cfg, tmp_path / "sync", progress=False, tensorboard=False,
+                      learner_factory=factory)
+    holder["trainer"] = trainer
+    trainer.train(plot=False, video=False)
+    assert trainer.ticks >= 74
+    assert calls == list(range(37, trainer.ticks + 1, 37))
 
 
 def test_same_seed_same_run_and_resume_after_stop_is_exact(full_run, tmp_path):
@@ -273,16 +345,38 @@ def test_primitive_algo_trains_on_primitive_actions(tmp_path):
     ("BoxPushing-v0", 6, "cen-ddrqn-uncond"),
 ])
 def test_every_domain_trains(env, grid, algo, tmp_path):
+    """A few episodes of every domain and learner: the rows add up, the networks move
+    (their Q-values on a fixed replay batch change), and the learner fits a fixed batch
+    (its loss falls over a few more updates)."""
     cfg = TINY.replace(env=env, grid_size=grid, algo=algo, horizon=40, episodes=3,
-                       eval_every=3, eval_episodes=1, checkpoint_every=0, trace_len=0,
-                       batch_size=2, train_every=10, hysteresis_start=1.0,
-                       hysteresis_end=1.0)
-    result = Trainer(cfg, tmp_path / "r", progress=False, tensorboard=False).train(
-        plot=False, video=False)
+                       eval_every=3, eval_episodes=1, checkpoint_every=0, trace_len=8,
+                       batch_size=8, train_every=4, lr=3e-3)
+    trainer = Trainer(cfg, tmp_path / "r", progress=False, tensorboard=False)
+    learner = trainer.learner
+    online = learner.nets if algo.startswith("dec") else learner.net
+    initial = {k: v.clone() for k, v in online.state_dict().items()}
+    result = trainer.train(plot=False, video=False)
     rows = read_rows(tmp_path / "r")
     assert len(rows) == 3 and rows[-1]["eval_return"] != ""
     assert result.ticks == sum(int(r["episode_ticks"]) for r in rows)
     assert all(1 <= int(r["episode_ticks"]) <= 40 for r in rows)
+    assert result.updates > 0 and any(r["loss"] for r in rows)
+    b = learner.batch()
+    with torch.no_grad():
+        q_trained = learner.q_values(b)[0]
+        trained = {k: v.clone() for k, v in online.state_dict().items()}
+        online.load_state_dict(initial)
+        q_initial = learner.q_values(b)[0]
+        online.load_state_dict(trained)
+    assert (q_trained - q_initial).abs().max() > 1e-3          # Q-values moved
+    h, opt = 0.5, learner._optimiser()
+    for group in opt.param_groups:                  # fit the fixed batch quickly
+        group["lr"] = 1e-2
+    first = float(learner.batch_loss(b, h)[0].detach())
+    for _ in range(40):
+        loss, _ = learner.batch_loss(b, h)
+        learner._optimise(loss, opt)
+    assert float(learner.batch_loss(b, h)[0].detach()) < 0.8 * first   # the loss falls
 
 
 def test_domain_without_primitive_actions_names_the_problem(tmp_path):

@@ -18,8 +18,9 @@ Sections of the JSON report:
   steps against a per-sample Python loop over the joint actions, and their ratio.
 * ``learning`` (unless ``--speed-only``): abstract Box Pushing ``--grid`` (10) with the
   authors' presets (Dec-HDDRQN gamma 0.95, Cen-DDRQN conditional gamma 0.98, the
-  primitive Dec-HDRQN) trained on whole episodes (``LEARNING_SETTINGS``; ``--set``
-  changes more), ``--seeds`` seeds each: the training episodes and wall-clock
+  primitive Dec-HDRQN) under the trace rule ``--traces`` (``TRACE_RULES``: ``stored``,
+  the presets' traces from the state stored while acting; ``whole``, whole episodes;
+  ``zero``, the reference's; ``--set`` changes more), ``--seeds`` seeds each: the training episodes and wall-clock
   seconds until a greedy evaluation first reaches ``--target`` (0.95) of the scripted
   optimal discounted return, or that it was not reached within ``--episodes`` /
   ``--max-seconds``. ``--backend mujoco``: the same on the physics backend with the
@@ -60,12 +61,16 @@ from learners.train import exploration, init_weights
 REFERENCE_MS = {"cen": 270.0, "dec": 18.0}
 PRESETS = {"dec-hddrqn": "boxpushing_dec", "cen-ddrqn": "boxpushing_cen",
            "cen-ddrqn-uncond": "boxpushing_cen", "dec-hdrqn": "boxpushing_primitive"}
-#: changes to the authors' presets for the learning runs: whole-episode sequences (16 per
-#: batch) instead of short random traces, so that every training sequence starts from
-#: the zero recurrent state at the episode start, exactly as acting does (with 4-tick
-#: traces the network is trained on hidden states it never sees when it acts; on 10x10
-#: Dec-HDDRQN seed 0 stayed at 14.1 / 62.2 after 4000 episodes with them).
-LEARNING_SETTINGS = ["trace_len=0", "batch_size=16"]
+#: the recurrent-state rule of the training traces (``--traces``), as config changes to
+#: the presets: ``stored`` = the presets' own traces (the authors' 32 x 4 Dec, 128 x 15
+#: Cen) starting from the state stored while acting; ``whole`` = whole episodes, 16 per
+#: batch (exact: every sequence starts at its episode's start); ``zero`` = the presets'
+#: traces from the zero state, the reference's rule (on 10x10 Dec-HDDRQN seed 0 stayed
+#: at 14.1 / 62.2 after 4000 episodes with it).
+TRACE_RULES = {"stored": ["trace_state=stored"], "whole": ["trace_len=0", "batch_size=16"],
+               "zero": ["trace_state=zero"]}
+#: the former default of the abstract learning runs (``--traces whole``).
+LEARNING_SETTINGS = TRACE_RULES["whole"]
 #: presets of the ``--backend mujoco`` learning runs (Box Pushing 6x6 in physics, gamma
 #: 0.95 for both learners; they hold their settings, LEARNING_SETTINGS is not applied).
 MUJOCO_PRESETS = {"dec-hddrqn": "boxpushing6_mujoco_dec", "cen-ddrqn": "boxpushing6_mujoco_cen",
@@ -75,19 +80,20 @@ BACKENDS = ("abstract", "mujoco")
 
 
 def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
-                    preset: str | None = None) -> Config:
-    """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS with
-    LEARNING_SETTINGS on abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``
-    (as it is), then ``overrides`` (``key=value``), then ``backend``, ``grid`` and
-    ``algo``."""
+                    preset: str | None = None, traces: str = "stored") -> Config:
+    """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS on
+    abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``, then the trace rule
+    ``traces`` (:data:`TRACE_RULES`), then ``overrides`` (``key=value``), then
+    ``backend``, ``grid`` and ``algo``."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
     if algo not in PRESETS:
         raise ValueError(f"unknown algo {algo!r}; choose from {sorted(PRESETS)}")
-    if preset is None and backend == "abstract":
-        preset, overrides = PRESETS[algo], [*LEARNING_SETTINGS, *overrides]
-    elif preset is None:
-        preset = MUJOCO_PRESETS[algo]
+    if traces not in TRACE_RULES:
+        raise ValueError(f"traces={traces!r} is not allowed; choose one of {list(TRACE_RULES)}")
+    if preset is None:
+        preset = PRESETS[algo] if backend == "abstract" else MUJOCO_PRESETS[algo]
+    overrides = [*TRACE_RULES[traces], *overrides]
     return Config.from_yaml(preset, overrides).replace(backend=backend, grid_size=grid,
                                                        algo=algo)
 
@@ -357,9 +363,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--preset", metavar="NAME",
                    help="preset of every learning run instead of the defaults "
                         "(PRESETS + LEARNING_SETTINGS, MUJOCO_PRESETS)")
+    p.add_argument("--traces", choices=sorted(TRACE_RULES), default="stored",
+                   help="recurrent state of the training traces: stored (the presets' "
+                        "traces from the state stored while acting; default), whole "
+                        "(whole episodes, 16 per batch), zero (the reference's rule)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="config override for every learning run, after "
-                        f"{LEARNING_SETTINGS} (repeatable; e.g. --set trace_len=4)")
+                   help="config override for every learning run, after --traces "
+                        "(repeatable; e.g. --set trace_len=8)")
     args = p.parse_args(argv)
     algos = [a for a in args.algos.split(",") if a]
     bad = [a for a in algos if a not in PRESETS]
@@ -423,12 +433,10 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                            "hold": args.hold,
                            "runs_dir": None if args.runs_dir is None else str(args.runs_dir),
                            "from_runs": args.from_runs, "init_from": args.init_from,
-                           "preset": args.preset,
-                           "overrides": ([*LEARNING_SETTINGS, *args.set]
-                                         if args.backend == "abstract" and args.preset is None
-                                         else list(args.set))}
-    bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset)
-             for a in algos}
+                           "preset": args.preset, "traces": args.traces,
+                           "overrides": [*TRACE_RULES[args.traces], *args.set]}
+    bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset,
+                                args.traces) for a in algos}
     optima = {a: optimal_for_config(bases[a]) for a in algos}
     tasks = [(a, seed) for a in algos for seed in range(args.seeds)]
     results: dict[tuple[str, int], dict[str, Any]] = {}

@@ -13,6 +13,9 @@
 # With a 2 s decision tick (--set "env_options={decision_tick: 2.0}", optimum 81.0):
 # seeds 0, 1 reached 90% at episodes 330, 580 (78, 174 s), seed 2 not in 1200 (small box,
 # 16.8); docs/results/learning_mujoco6_cen_tick2.json.
+# Issue 13: traces start from the recurrent state stored while acting (trace_state
+# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
+# scaled_td), replay_capacity in ticks; figures above measured before that change.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
@@ -20,9 +23,12 @@ horizon: 60
 algo: cen-ddrqn
 episodes: 1000
 gamma: 0.95
+bootstrap_truncation: false
 lr: 0.001
 batch_size: 32
 trace_len: 15
+trace_state: stored
+burn_in: 0
 replay_capacity: 50000
 train_every: 4
 target_update_every: 500

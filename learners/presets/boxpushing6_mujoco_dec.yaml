@@ -30,6 +30,9 @@
 # 2000, 7000 episodes, 1026 s): 5 big-box pushes, best 6.7, not reached either
 # (learning_mujoco6_dec_b05_hold4000.json): too few joint pushes to learn from. With a
 # 2 s decision tick they are 2.3x as frequent: preset boxpushing6_mujoco_dec_tick2.
+# Issue 13: traces start from the recurrent state stored while acting (trace_state
+# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
+# scaled_td), replay_capacity in ticks; figures above measured before that change.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
@@ -37,9 +40,12 @@ horizon: 60
 algo: dec-hddrqn
 episodes: 2000
 gamma: 0.95
+bootstrap_truncation: false
 lr: 0.001
 batch_size: 32
 trace_len: 4
+trace_state: stored
+burn_in: 0
 replay_capacity: 100000
 train_every: 5
 target_update_every: 500

@@ -16,6 +16,9 @@
 # 81.0 (seed 0: 8.2); the same physics-trained weights on the abstract grid: 81.0, 81.0.
 # With the authors' 0.2 -> 0.4 hysteresis ramp instead, a seed that had found the
 # optimum during the exploration episodes lost it again as the factor rose.
+# Issue 13: traces start from the recurrent state stored while acting (trace_state
+# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
+# scaled_td), replay_capacity in ticks; figures above measured before that change.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
@@ -24,9 +27,12 @@ horizon: 60
 algo: dec-hddrqn
 episodes: 6000
 gamma: 0.95
+bootstrap_truncation: false
 lr: 0.001
 batch_size: 32
 trace_len: 4
+trace_state: stored
+burn_in: 0
 replay_capacity: 300000
 train_every: 5
 target_update_every: 500

@@ -2,6 +2,11 @@
 # network (MLP 32-32, LSTM 64, MLP 32) and gamma 0.95, with the authors' decentralized
 # optimisation settings (32 traces of 4 ticks, train every 5 ticks, hysteresis 0.2 -> 0.4
 # over the 4000-episode epsilon decay). Horizon 60 ticks.
+# Issue 13: as the reference: horizon as terminal (bootstrap_truncation false),
+# hysteresis max(h*delta, delta)^2 (negative TD errors weigh h^2), replay of 100k
+# ticks; traces start from the recurrent state stored while acting (trace_state
+# stored), so training computes the Q-values that acting used (the reference's
+# zero state: trace_state=zero). Figures above were measured before this change.
 env: CaptureTarget-v0
 backend: abstract
 grid_size: 10
@@ -9,10 +14,13 @@ horizon: 60
 algo: dec-hddrqn
 episodes: 10000
 gamma: 0.95
+bootstrap_truncation: false
 lr: 0.001
 batch_size: 32
 trace_len: 4
-replay_capacity: 200000
+trace_state: stored
+burn_in: 0
+replay_capacity: 100000
 train_every: 5
 target_update_every: 5000
 eps_start: 1.0
@@ -20,6 +28,7 @@ eps_end: 0.1
 eps_decay_episodes: 4000
 hysteresis_start: 0.2
 hysteresis_end: 0.4
+hysteresis_form: scaled_td
 mlp_sizes: [32, 32]
 rnn_hidden: 64
 rnn_type: lstm

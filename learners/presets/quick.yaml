@@ -5,6 +5,9 @@
 # Measured (learners at commit 7410af6, 2 shared cores): seeds 0, 1, 2, 3 first reach 95%
 # of the scripted optimum (81.0 at gamma 0.95) at episodes 560, 110, 110, 650 and end at
 # 81.0, 80.7, 80.7, 81.0; about 45 s of training (44 s CPU) plus the MuJoCo video.
+# Issue 13: traces start from the recurrent state stored while acting (trace_state
+# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
+# scaled_td), replay_capacity in ticks; figures above measured before that change.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 6
@@ -12,9 +15,12 @@ horizon: 60
 algo: cen-ddrqn
 episodes: 1500
 gamma: 0.95
+bootstrap_truncation: false
 lr: 0.001
 batch_size: 32
 trace_len: 15
+trace_state: stored
+burn_in: 0
 replay_capacity: 50000
 train_every: 4
 target_update_every: 500

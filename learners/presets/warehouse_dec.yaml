@@ -1,6 +1,8 @@
 # Dec-HDDRQN on Warehouse Tool Delivery: the warehouse settings of warehouse_cen with
 # half the network (32-neuron MLPs, LSTM of 64) and the hysteresis schedule 0.2 -> 0.4
 # over the 6000-episode epsilon decay.
+# Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
+# (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0
 backend: abstract
 grid_size: null
@@ -14,6 +16,8 @@ bootstrap_truncation: false
 lr: 0.0006
 batch_size: 16
 trace_len: 0
+trace_state: stored
+burn_in: 0
 replay_capacity: 150000
 train_every: 30
 target_update_every: 5000
@@ -22,6 +26,7 @@ eps_end: 0.1
 eps_decay_episodes: 6000
 hysteresis_start: 0.2
 hysteresis_end: 0.4
+hysteresis_form: scaled_td
 mlp_sizes: [32, 32]
 rnn_hidden: 64
 rnn_type: lstm

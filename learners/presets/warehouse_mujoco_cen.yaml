@@ -4,6 +4,8 @@
 # 90% of the scripted return 254 at episodes 750 / 600 (1950 s / 1683 s wall, 2 cores
 # shared); final policies 240.2 / 237.0 over 20 greedy episodes, 248.2 / 239.0 at
 # turtlebot_speed 0.8 (scripted 260) without retraining.
+# Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
+# (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0
 backend: mujoco
 grid_size: null
@@ -17,6 +19,8 @@ bootstrap_truncation: false
 lr: 0.0006
 batch_size: 16
 trace_len: 0
+trace_state: stored
+burn_in: 0
 replay_capacity: 150000
 train_every: 30
 target_update_every: 5000
@@ -25,6 +29,7 @@ eps_end: 0.1
 eps_decay_episodes: 800
 hysteresis_start: 1.0
 hysteresis_end: 1.0
+hysteresis_form: scaled_td
 mlp_sizes: [64, 64]
 rnn_hidden: 128
 rnn_type: lstm

@@ -3,6 +3,8 @@
 # Measured (docs/results/learning_warehouse_dec_and_abstract.json), seed 0: best greedy
 # evaluation 50 of 254 in 1200 episodes (2930 s), final policy -150: clearly worse than
 # Cen-DDRQN, as in the paper.
+# Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
+# (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0
 backend: mujoco
 grid_size: null
@@ -16,6 +18,8 @@ bootstrap_truncation: false
 lr: 0.0006
 batch_size: 16
 trace_len: 0
+trace_state: stored
+burn_in: 0
 replay_capacity: 150000
 train_every: 30
 target_update_every: 5000
@@ -24,6 +28,7 @@ eps_end: 0.1
 eps_decay_episodes: 800
 hysteresis_start: 0.2
 hysteresis_end: 0.4
+hysteresis_form: scaled_td
 mlp_sizes: [32, 32]
 rnn_hidden: 64
 rnn_type: lstm
