@@ -219,6 +219,11 @@ def test_config_resolution():
                                      "lr=2e-4", "--env-option", "turtlebot_speed=0.8"])
     assert cfg.lr == 2e-4 and cfg.env_options == {"turtlebot_speed": 0.8}
     assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("0,5") == [0, 5]
+    # no preset for this pair: Cen still gets no hysteresis, Dec the authors' ramp
+    cfg, _ = resolve_train_config(["--env", "CaptureTarget-v0", "--algo", "cen-ddrqn"])
+    assert cfg.algo == "cen-ddrqn" and cfg.hysteresis_schedule == (1.0, 1.0)
+    cfg, _ = resolve_train_config(["--env", "CaptureTarget-v0", "--algo", "dec-hddrqn"])
+    assert cfg.hysteresis_schedule == (0.2, 0.4)
 
 
 def test_eval_on_the_other_backend_with_sub_tick_video(trained, tmp_path):

@@ -45,6 +45,28 @@ def test_presets_hold_the_authors_settings():
     assert (wh.mlp_sizes, wh.rnn_hidden, wh.episodes) == ((64, 64), 128, 40000)
     assert Config.from_yaml("warehouse_dec").rnn_hidden == 64  # half the centralized size
     assert not wh.bootstrap_truncation  # the horizon ends the gamma-1 task
+    # issue 13: the reference's horizon-as-terminal, hysteresis form and replay size;
+    # one recurrent-state rule for traces everywhere (stored while acting)
+    for name in ("boxpushing_dec", "boxpushing_cen", "boxpushing_primitive",
+                 "capturetarget_dec"):
+        p = Config.from_yaml(name)
+        assert not p.bootstrap_truncation and p.replay_capacity == 100_000, name
+    for name in preset_names():
+        p = Config.from_yaml(name)
+        assert p.trace_state == "stored" and p.hysteresis_form == "scaled_td", name
+        if p.algo.startswith("cen"):
+            assert p.hysteresis_schedule == (1.0, 1.0), name
+
+
+def test_hysteresis_defaults_per_algorithm():
+    """Left out, the hysteresis ramp is the algorithm's: 0.2 -> 0.4 for Dec, none for Cen
+    (also when a Dec config is turned into a Cen one)."""
+    assert Config().hysteresis_schedule == (0.2, 0.4)
+    assert Config(algo="cen-ddrqn").hysteresis_schedule == (1.0, 1.0)
+    assert Config().replace(algo="cen-ddrqn-uncond").hysteresis_schedule == (1.0, 1.0)
+    assert Config(algo="cen-ddrqn", hysteresis_start=0.5).hysteresis_schedule == (0.5, 1.0)
+    assert (Config().trace_state, Config().burn_in, Config().hysteresis_form) == (
+        "stored", 0, "scaled_td")
 
 
 def test_env_kwargs_and_action_kind():
@@ -71,6 +93,10 @@ def test_env_kwargs_and_action_kind():
     ({"gamma": 1.5}, "gamma"),
     ({"eps_end": -0.1}, "eps_end"),
     ({"seed": -1}, "seed"),
+    ({"trace_state": "burnin"}, "trace_state='burnin'.*'stored', 'zero'"),
+    ({"burn_in": -1}, "burn_in"),
+    ({"hysteresis_form": "squared"}, "hysteresis_form='squared'.*scaled_td"),
+    ({"hysteresis_start": 1.5}, "hysteresis_start"),
 ])
 def test_bad_values_name_the_field(changes, field):
     with pytest.raises(ValueError, match=field):
@@ -132,5 +158,6 @@ def test_field_list_covers_the_interface():
                 "target_update_every", "eps_start", "eps_end", "eps_decay_episodes",
                 "hysteresis_start", "hysteresis_end", "mlp_sizes", "rnn_hidden", "rnn_type",
                 "grad_clip", "eval_every", "eval_episodes", "checkpoint_every", "horizon",
-                "torch_threads", "device", "head_size"}
+                "torch_threads", "device", "head_size", "trace_state", "burn_in",
+                "hysteresis_form"}
     assert required <= set(field_names())

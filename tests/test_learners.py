@@ -674,7 +674,7 @@ def test_training_computes_the_acting_q_values_with_stored_states(algo):
         acting = acting_q_values(learner, env, episodes=6)
         assert learner.replay.n_ticks < 5000
         results[(rule, trace_len)] = training_vs_acting(learner, acting)
-    for key, (worst, n) in results.items():
+    for key, (_, n) in results.items():
         assert n > 64, key
     assert results[("stored", 3)][0] < 1e-5
     assert results[("stored", 0)][0] < 1e-5

@@ -41,6 +41,7 @@ Sections of the JSON report:
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import platform
 import time
@@ -292,6 +293,113 @@ def bench_update(algo: str, batch: int, trace: int, *, n: int = 50, repeats: int
             "replay_ticks": rp.n_ticks}
 
 
+class ReferenceStyleLoop:
+    """The reference code's way of doing one update, rewritten here to time it on the
+    same machine in the same run (not its code): per agent (or the one joint network)
+    a Python list of per-tick tensors per episode; a batch is ``batch`` random traces of
+    ``trace`` ticks gathered tick by tick with ``torch.cat``, squeezed with a boolean
+    mask and ``split_with_sizes``, run as packed sequences through an ``nn.LSTM``
+    (online on the observations and on the next observations, target on the next
+    ones, each from the zero state), with the hysteretic loss and one Adam step per
+    network. ``joint``: one network over joint actions (Cen, 128 x 15)."""
+
+    def __init__(self, learner: Learner, batch: int, trace: int, joint: bool,
+                 seed: int = 0) -> None:
+        from torch import nn
+
+        self.batch, self.trace, self.rng = batch, trace, np.random.default_rng(seed)
+        rp = learner.replay
+        eps = rp._episodes()
+        G = 1 if joint else rp.n_agents
+        n_out = (int(np.prod(rp.n_actions)),) if joint else tuple(rp.n_actions)
+        dims = (sum(rp.obs_dims),) if joint else tuple(rp.obs_dims)
+        H = int(learner.cfg.rnn_hidden)
+        self.nets, self.targets, self.opts, self.episodes = [], [], [], []
+        for g in range(G):
+            enc = nn.Sequential(nn.Linear(dims[g], 32), nn.LeakyReLU(), nn.Linear(32, 32),
+                                nn.LeakyReLU())
+            net = nn.ModuleDict({"enc": enc, "rnn": nn.LSTM(32, H, batch_first=True),
+                                 "head": nn.Sequential(nn.Linear(H, 32), nn.LeakyReLU(),
+                                                       nn.Linear(32, n_out[g]))})
+            self.nets.append(net)
+            self.targets.append(copy.deepcopy(net))
+            self.opts.append(torch.optim.Adam(net.parameters(), lr=1e-3))
+            sl = slice(None) if joint else rp.obs_slices[g]
+            per_ep = []
+            for e in eps:
+                rows = (rp.start[e] + np.arange(rp.length[e])) % rp.capacity
+                act = (joint_index_np(rp.act[rows], rp.n_actions) if joint else rp.act[rows, g])
+                done = rp.done[rows].any(1) if joint else rp.done[rows, g]
+                done[-1] = True
+                ret = rp.ret_cen[rows] if joint else rp.ret_dec[rows, g]
+                per_ep.append([(torch.tensor(rp.obs[r, sl]).view(1, -1),
+                                torch.tensor([[int(a)]]), torch.tensor([[float(x)]]),
+                                torch.tensor(rp.next_obs[r, sl]).view(1, -1),
+                                torch.tensor([[float(t == len(rows) - 1)]]),
+                                torch.tensor([bool(d)]))
+                               for t, (r, a, x, d) in enumerate(zip(rows, act, ret, done))])
+            self.episodes.append(per_ep)
+
+    def _run(self, net: Any, seqs: list[torch.Tensor]) -> torch.Tensor:
+        from torch.nn.utils.rnn import pack_sequence, pad_packed_sequence
+
+        packed = pack_sequence([net["enc"](x) for x in seqs], enforce_sorted=False)
+        out, _ = net["rnn"](packed)
+        z, lens = pad_packed_sequence(out, batch_first=True)
+        return torch.cat([net["head"](z[i, :n]) for i, n in enumerate(lens)])
+
+    def update(self, hysteresis: float = 0.5, gamma: float = 0.95) -> None:
+        B, L = self.batch, self.trace
+        for net, target, opt, per_ep in zip(self.nets, self.targets, self.opts, self.episodes):
+            ticks = []
+            for _ in range(B):
+                ep = per_ep[self.rng.integers(len(per_ep))]
+                s = int(self.rng.integers(max(1, len(ep) - L + 1)))
+                trace = ep[s:s + L]
+                pad = (trace[-1][0] * 0, trace[-1][1] * 0, trace[-1][2] * 0,
+                       trace[-1][3] * 0, trace[-1][4] * 0, torch.tensor([False]))
+                ticks += trace + [pad] * (L - len(trace))
+            s_b, a_b, r_b, n_b, t_b, v_b = zip(*ticks)
+            v = torch.cat(v_b).view(B, L)
+            keep = v.sum(1) > 0
+            lens = [int(n) for n in v.sum(1)[keep]]
+            sel = v[keep]
+            obs = torch.split_with_sizes(torch.cat(s_b).view(B, L, -1)[keep][sel], lens)
+            nxt = torch.split_with_sizes(torch.cat(n_b).view(B, L, -1)[keep][sel], lens)
+            a = torch.cat(a_b).view(B, L, 1)[keep][sel]
+            r = torch.cat(r_b).view(B, L, 1)[keep][sel]
+            t = torch.cat(t_b).view(B, L, 1)[keep][sel]
+            q = self._run(net, list(obs)).gather(1, a)
+            q_next = self._run(net, list(nxt))
+            with torch.no_grad():
+                qt = self._run(target, list(nxt)).gather(1, q_next.max(1)[1].view(-1, 1))
+            y = r + gamma * qt * (1 - t)
+            td = y - q
+            loss = torch.max(hysteresis * td, td).square().mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+
+def joint_index_np(act: np.ndarray, n_actions: list[int]) -> np.ndarray:
+    return np.ravel_multi_index(tuple(act.T), tuple(n_actions)).astype(np.int64)
+
+
+def bench_reference_style(algo: str, batch: int, trace: int, *, n: int = 10,
+                          repeats: int = 3, fill_episodes: int = 60,
+                          grid: int = 10) -> dict[str, float]:
+    """Per-update cost of :class:`ReferenceStyleLoop` on the replay :func:`bench_update`
+    fills (same episodes)."""
+    cfg = Config.from_yaml(PRESETS[algo]).replace(grid_size=grid, batch_size=batch,
+                                                  trace_len=trace, seed=0)
+    loop = ReferenceStyleLoop(filled_learner(cfg, fill_episodes), batch, trace,
+                              joint=algo.startswith("cen"))
+    for _ in range(2):
+        loop.update()
+    wall, cpu = _timed(loop.update, n, repeats)
+    return {"ms_per_update": wall, "cpu_ms_per_update": cpu}
+
+
 # -------------------------------------------------------------------- argmax
 def conditional_argmax_loop(q: np.ndarray, fixed: np.ndarray,
                             n_actions: tuple[int, ...]) -> np.ndarray:
@@ -393,6 +501,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         cen = bench_update("cen-ddrqn", 128, 15)
         dec["speedup_vs_paper_code"] = REFERENCE_MS["dec"] / dec["ms_per_update"]
         cen["speedup_vs_paper_code"] = REFERENCE_MS["cen"] / cen["ms_per_update"]
+        for s, (algo, b, t) in ((dec, ("dec-hddrqn", 32, 4)), (cen, ("cen-ddrqn", 128, 15))):
+            ref = bench_reference_style(algo, b, t)
+            s["reference_style"] = ref
+            s["speedup_vs_reference_style"] = ref["ms_per_update"] / s["ms_per_update"]
+            s["cpu_speedup_vs_reference_style"] = (ref["cpu_ms_per_update"]
+                                                   / s["cpu_ms_per_update"])
         report["speed"] = {"dec": dec, "cen": cen, "paper_code_ms": REFERENCE_MS}
         report["argmax"] = bench_argmax()
         _print_speed(report)
@@ -504,7 +618,11 @@ def _print_speed(report: dict[str, Any]) -> None:
         print(f"{s['algo']} {s['batch']}x{s['trace_len']}: {s['ms_per_update']:.2f} ms/update "
               f"({s['updates_per_s']:.0f}/s; cpu {s['cpu_ms_per_update']:.2f} ms; sample "
               f"{s['sample_ms']:.2f}, squeeze {s['squeeze_ms']:.2f}); "
-              f"{s['speedup_vs_paper_code']:.1f}x the paper code")
+              f"{s['speedup_vs_paper_code']:.1f}x the paper code's recorded time; "
+              f"reference-style loop in this run {s['reference_style']['ms_per_update']:.1f} "
+              f"ms (cpu {s['reference_style']['cpu_ms_per_update']:.1f}): "
+              f"{s['speedup_vs_reference_style']:.1f}x wall, "
+              f"{s['cpu_speedup_vs_reference_style']:.1f}x cpu")
     a = report["argmax"]
     print(f"conditional argmax over {a['samples']} steps: vectorised {a['vectorised_ms']:.3f} ms, "
           f"loop {a['loop_ms']:.1f} ms, {a['speedup']:.0f}x")
