@@ -18,8 +18,9 @@ Sections of the JSON report:
   steps against a per-sample Python loop over the joint actions, and their ratio.
 * ``learning`` (unless ``--speed-only``): abstract Box Pushing ``--grid`` (10) with the
   authors' presets (Dec-HDDRQN gamma 0.95, Cen-DDRQN conditional gamma 0.98, the
-  primitive Dec-HDRQN) trained on whole episodes (``LEARNING_SETTINGS``; ``--set``
-  changes more), ``--seeds`` seeds each: the training episodes and wall-clock
+  primitive Dec-HDRQN) under the trace rule ``--traces`` (``TRACE_RULES``: ``stored``,
+  the presets' traces from the state stored while acting; ``whole``, whole episodes;
+  ``zero``, the reference's; ``--set`` changes more), ``--seeds`` seeds each: the training episodes and wall-clock
   seconds until a greedy evaluation first reaches ``--target`` (0.95) of the scripted
   optimal discounted return, or that it was not reached within ``--episodes`` /
   ``--max-seconds``. ``--backend mujoco``: the same on the physics backend with the
@@ -40,6 +41,7 @@ Sections of the JSON report:
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import platform
 import time
@@ -60,12 +62,16 @@ from learners.train import exploration, init_weights
 REFERENCE_MS = {"cen": 270.0, "dec": 18.0}
 PRESETS = {"dec-hddrqn": "boxpushing_dec", "cen-ddrqn": "boxpushing_cen",
            "cen-ddrqn-uncond": "boxpushing_cen", "dec-hdrqn": "boxpushing_primitive"}
-#: changes to the authors' presets for the learning runs: whole-episode sequences (16 per
-#: batch) instead of short random traces, so that every training sequence starts from
-#: the zero recurrent state at the episode start, exactly as acting does (with 4-tick
-#: traces the network is trained on hidden states it never sees when it acts; on 10x10
-#: Dec-HDDRQN seed 0 stayed at 14.1 / 62.2 after 4000 episodes with them).
-LEARNING_SETTINGS = ["trace_len=0", "batch_size=16"]
+#: the recurrent-state rule of the training traces (``--traces``), as config changes to
+#: the presets: ``stored`` = the presets' own traces (the authors' 32 x 4 Dec, 128 x 15
+#: Cen) starting from the state stored while acting; ``whole`` = whole episodes, 16 per
+#: batch (exact: every sequence starts at its episode's start); ``zero`` = the presets'
+#: traces from the zero state, the reference's rule (on 10x10 Dec-HDDRQN seed 0 stayed
+#: at 14.1 / 62.2 after 4000 episodes with it).
+TRACE_RULES = {"stored": ["trace_state=stored"], "whole": ["trace_len=0", "batch_size=16"],
+               "zero": ["trace_state=zero"]}
+#: the former default of the abstract learning runs (``--traces whole``).
+LEARNING_SETTINGS = TRACE_RULES["whole"]
 #: presets of the ``--backend mujoco`` learning runs (Box Pushing 6x6 in physics, gamma
 #: 0.95 for both learners; they hold their settings, LEARNING_SETTINGS is not applied).
 MUJOCO_PRESETS = {"dec-hddrqn": "boxpushing6_mujoco_dec", "cen-ddrqn": "boxpushing6_mujoco_cen",
@@ -75,19 +81,20 @@ BACKENDS = ("abstract", "mujoco")
 
 
 def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
-                    preset: str | None = None) -> Config:
-    """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS with
-    LEARNING_SETTINGS on abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``
-    (as it is), then ``overrides`` (``key=value``), then ``backend``, ``grid`` and
-    ``algo``."""
+                    preset: str | None = None, traces: str = "stored") -> Config:
+    """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS on
+    abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``, then the trace rule
+    ``traces`` (:data:`TRACE_RULES`), then ``overrides`` (``key=value``), then
+    ``backend``, ``grid`` and ``algo``."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
     if algo not in PRESETS:
         raise ValueError(f"unknown algo {algo!r}; choose from {sorted(PRESETS)}")
-    if preset is None and backend == "abstract":
-        preset, overrides = PRESETS[algo], [*LEARNING_SETTINGS, *overrides]
-    elif preset is None:
-        preset = MUJOCO_PRESETS[algo]
+    if traces not in TRACE_RULES:
+        raise ValueError(f"traces={traces!r} is not allowed; choose one of {list(TRACE_RULES)}")
+    if preset is None:
+        preset = PRESETS[algo] if backend == "abstract" else MUJOCO_PRESETS[algo]
+    overrides = [*TRACE_RULES[traces], *overrides]
     return Config.from_yaml(preset, overrides).replace(backend=backend, grid_size=grid,
                                                        algo=algo)
 
@@ -286,6 +293,113 @@ def bench_update(algo: str, batch: int, trace: int, *, n: int = 50, repeats: int
             "replay_ticks": rp.n_ticks}
 
 
+class ReferenceStyleLoop:
+    """The reference code's way of doing one update, rewritten here to time it on the
+    same machine in the same run (not its code): per agent (or the one joint network)
+    a Python list of per-tick tensors per episode; a batch is ``batch`` random traces of
+    ``trace`` ticks gathered tick by tick with ``torch.cat``, squeezed with a boolean
+    mask and ``split_with_sizes``, run as packed sequences through an ``nn.LSTM``
+    (online on the observations and on the next observations, target on the next
+    ones, each from the zero state), with the hysteretic loss and one Adam step per
+    network. ``joint``: one network over joint actions (Cen, 128 x 15)."""
+
+    def __init__(self, learner: Learner, batch: int, trace: int, joint: bool,
+                 seed: int = 0) -> None:
+        from torch import nn
+
+        self.batch, self.trace, self.rng = batch, trace, np.random.default_rng(seed)
+        rp = learner.replay
+        eps = rp._episodes()
+        G = 1 if joint else rp.n_agents
+        n_out = (int(np.prod(rp.n_actions)),) if joint else tuple(rp.n_actions)
+        dims = (sum(rp.obs_dims),) if joint else tuple(rp.obs_dims)
+        H = int(learner.cfg.rnn_hidden)
+        self.nets, self.targets, self.opts, self.episodes = [], [], [], []
+        for g in range(G):
+            enc = nn.Sequential(nn.Linear(dims[g], 32), nn.LeakyReLU(), nn.Linear(32, 32),
+                                nn.LeakyReLU())
+            net = nn.ModuleDict({"enc": enc, "rnn": nn.LSTM(32, H, batch_first=True),
+                                 "head": nn.Sequential(nn.Linear(H, 32), nn.LeakyReLU(),
+                                                       nn.Linear(32, n_out[g]))})
+            self.nets.append(net)
+            self.targets.append(copy.deepcopy(net))
+            self.opts.append(torch.optim.Adam(net.parameters(), lr=1e-3))
+            sl = slice(None) if joint else rp.obs_slices[g]
+            per_ep = []
+            for e in eps:
+                rows = (rp.start[e] + np.arange(rp.length[e])) % rp.capacity
+                act = (joint_index_np(rp.act[rows], rp.n_actions) if joint else rp.act[rows, g])
+                done = rp.done[rows].any(1) if joint else rp.done[rows, g]
+                done[-1] = True
+                ret = rp.ret_cen[rows] if joint else rp.ret_dec[rows, g]
+                per_ep.append([(torch.tensor(rp.obs[r, sl]).view(1, -1),
+                                torch.tensor([[int(a)]]), torch.tensor([[float(x)]]),
+                                torch.tensor(rp.next_obs[r, sl]).view(1, -1),
+                                torch.tensor([[float(t == len(rows) - 1)]]),
+                                torch.tensor([bool(d)]))
+                               for t, (r, a, x, d) in enumerate(zip(rows, act, ret, done))])
+            self.episodes.append(per_ep)
+
+    def _run(self, net: Any, seqs: list[torch.Tensor]) -> torch.Tensor:
+        from torch.nn.utils.rnn import pack_sequence, pad_packed_sequence
+
+        packed = pack_sequence([net["enc"](x) for x in seqs], enforce_sorted=False)
+        out, _ = net["rnn"](packed)
+        z, lens = pad_packed_sequence(out, batch_first=True)
+        return torch.cat([net["head"](z[i, :n]) for i, n in enumerate(lens)])
+
+    def update(self, hysteresis: float = 0.5, gamma: float = 0.95) -> None:
+        B, L = self.batch, self.trace
+        for net, target, opt, per_ep in zip(self.nets, self.targets, self.opts, self.episodes):
+            ticks = []
+            for _ in range(B):
+                ep = per_ep[self.rng.integers(len(per_ep))]
+                s = int(self.rng.integers(max(1, len(ep) - L + 1)))
+                trace = ep[s:s + L]
+                pad = (trace[-1][0] * 0, trace[-1][1] * 0, trace[-1][2] * 0,
+                       trace[-1][3] * 0, trace[-1][4] * 0, torch.tensor([False]))
+                ticks += trace + [pad] * (L - len(trace))
+            s_b, a_b, r_b, n_b, t_b, v_b = zip(*ticks)
+            v = torch.cat(v_b).view(B, L)
+            keep = v.sum(1) > 0
+            lens = [int(n) for n in v.sum(1)[keep]]
+            sel = v[keep]
+            obs = torch.split_with_sizes(torch.cat(s_b).view(B, L, -1)[keep][sel], lens)
+            nxt = torch.split_with_sizes(torch.cat(n_b).view(B, L, -1)[keep][sel], lens)
+            a = torch.cat(a_b).view(B, L, 1)[keep][sel]
+            r = torch.cat(r_b).view(B, L, 1)[keep][sel]
+            t = torch.cat(t_b).view(B, L, 1)[keep][sel]
+            q = self._run(net, list(obs)).gather(1, a)
+            q_next = self._run(net, list(nxt))
+            with torch.no_grad():
+                qt = self._run(target, list(nxt)).gather(1, q_next.max(1)[1].view(-1, 1))
+            y = r + gamma * qt * (1 - t)
+            td = y - q
+            loss = torch.max(hysteresis * td, td).square().mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+
+def joint_index_np(act: np.ndarray, n_actions: list[int]) -> np.ndarray:
+    return np.ravel_multi_index(tuple(act.T), tuple(n_actions)).astype(np.int64)
+
+
+def bench_reference_style(algo: str, batch: int, trace: int, *, n: int = 10,
+                          repeats: int = 3, fill_episodes: int = 60,
+                          grid: int = 10) -> dict[str, float]:
+    """Per-update cost of :class:`ReferenceStyleLoop` on the replay :func:`bench_update`
+    fills (same episodes)."""
+    cfg = Config.from_yaml(PRESETS[algo]).replace(grid_size=grid, batch_size=batch,
+                                                  trace_len=trace, seed=0)
+    loop = ReferenceStyleLoop(filled_learner(cfg, fill_episodes), batch, trace,
+                              joint=algo.startswith("cen"))
+    for _ in range(2):
+        loop.update()
+    wall, cpu = _timed(loop.update, n, repeats)
+    return {"ms_per_update": wall, "cpu_ms_per_update": cpu}
+
+
 # -------------------------------------------------------------------- argmax
 def conditional_argmax_loop(q: np.ndarray, fixed: np.ndarray,
                             n_actions: tuple[int, ...]) -> np.ndarray:
@@ -357,9 +471,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--preset", metavar="NAME",
                    help="preset of every learning run instead of the defaults "
                         "(PRESETS + LEARNING_SETTINGS, MUJOCO_PRESETS)")
+    p.add_argument("--traces", choices=sorted(TRACE_RULES), default="stored",
+                   help="recurrent state of the training traces: stored (the presets' "
+                        "traces from the state stored while acting; default), whole "
+                        "(whole episodes, 16 per batch), zero (the reference's rule)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="config override for every learning run, after "
-                        f"{LEARNING_SETTINGS} (repeatable; e.g. --set trace_len=4)")
+                   help="config override for every learning run, after --traces "
+                        "(repeatable; e.g. --set trace_len=8)")
     args = p.parse_args(argv)
     algos = [a for a in args.algos.split(",") if a]
     bad = [a for a in algos if a not in PRESETS]
@@ -383,6 +501,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         cen = bench_update("cen-ddrqn", 128, 15)
         dec["speedup_vs_paper_code"] = REFERENCE_MS["dec"] / dec["ms_per_update"]
         cen["speedup_vs_paper_code"] = REFERENCE_MS["cen"] / cen["ms_per_update"]
+        for s, (algo, b, t) in ((dec, ("dec-hddrqn", 32, 4)), (cen, ("cen-ddrqn", 128, 15))):
+            ref = bench_reference_style(algo, b, t)
+            s["reference_style"] = ref
+            s["speedup_vs_reference_style"] = ref["ms_per_update"] / s["ms_per_update"]
+            s["cpu_speedup_vs_reference_style"] = (ref["cpu_ms_per_update"]
+                                                   / s["cpu_ms_per_update"])
         report["speed"] = {"dec": dec, "cen": cen, "paper_code_ms": REFERENCE_MS}
         report["argmax"] = bench_argmax()
         _print_speed(report)
@@ -423,12 +547,10 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                            "hold": args.hold,
                            "runs_dir": None if args.runs_dir is None else str(args.runs_dir),
                            "from_runs": args.from_runs, "init_from": args.init_from,
-                           "preset": args.preset,
-                           "overrides": ([*LEARNING_SETTINGS, *args.set]
-                                         if args.backend == "abstract" and args.preset is None
-                                         else list(args.set))}
-    bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset)
-             for a in algos}
+                           "preset": args.preset, "traces": args.traces,
+                           "overrides": [*TRACE_RULES[args.traces], *args.set]}
+    bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset,
+                                args.traces) for a in algos}
     optima = {a: optimal_for_config(bases[a]) for a in algos}
     tasks = [(a, seed) for a in algos for seed in range(args.seeds)]
     results: dict[tuple[str, int], dict[str, Any]] = {}
@@ -496,7 +618,11 @@ def _print_speed(report: dict[str, Any]) -> None:
         print(f"{s['algo']} {s['batch']}x{s['trace_len']}: {s['ms_per_update']:.2f} ms/update "
               f"({s['updates_per_s']:.0f}/s; cpu {s['cpu_ms_per_update']:.2f} ms; sample "
               f"{s['sample_ms']:.2f}, squeeze {s['squeeze_ms']:.2f}); "
-              f"{s['speedup_vs_paper_code']:.1f}x the paper code")
+              f"{s['speedup_vs_paper_code']:.1f}x the paper code's recorded time; "
+              f"reference-style loop in this run {s['reference_style']['ms_per_update']:.1f} "
+              f"ms (cpu {s['reference_style']['cpu_ms_per_update']:.1f}): "
+              f"{s['speedup_vs_reference_style']:.1f}x wall, "
+              f"{s['cpu_speedup_vs_reference_style']:.1f}x cpu")
     a = report["argmax"]
     print(f"conditional argmax over {a['samples']} steps: vectorised {a['vectorised_ms']:.3f} ms, "
           f"loop {a['loop_ms']:.1f} ms, {a['speedup']:.0f}x")
