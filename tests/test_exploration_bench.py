@@ -26,6 +26,7 @@ def test_abstract_statistics_match_a_plain_random_rollout():
     assert r["p_joined"] == pytest.approx(r["joint_pushes"] / r["pushes_at_big_box"])
     assert 0.0 < r["p_joined"] < 1.0
     assert r["hysteresis_bound"] == pytest.approx(15 * r["p_joined"] / (1 - r["p_joined"]))
+    assert r["hysteresis_bound_scaled_td"] ** 2 == pytest.approx(r["hysteresis_bound"])
     # abstract turns and Stay take one tick; moves and pushes longer on average
     assert r["duration"]["Turn_left"] == r["duration"]["Stay"] == 1.0
     assert r["duration"]["Move_to_small_box(0)"] > 1.0

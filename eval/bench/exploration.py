@@ -23,7 +23,10 @@ random macro-actions (the epsilon = 1 phase of training), per backend:
   probability p (TD error ``100 - Q``, full weight) against a lone push (``-5`` and back
   to the same spot, TD error about ``-5 - 0.1 Q``, weighted by the factor), taken at
   ``Q = 10``: ``90 p = factor (1 - p) 6``. A back-of-the-envelope bound for the start of
-  training, when the teammate still acts at random;
+  training, when the teammate still acts at random. "Factor" is the weight of a
+  negative TD error in the gradient: ``h`` for ``hysteresis_form: weighted_loss`` but
+  ``h**2`` for the reference form ``scaled_td`` (the default), whose bound on ``h`` is
+  therefore ``hysteresis_bound_scaled_td = sqrt(hysteresis_bound)``;
 * ``duration``: mean ticks of every macro-action.
 """
 
@@ -93,7 +96,8 @@ def measure(backend: str, grid: int, episodes: int, seed: int = 0, horizon: int 
             "pushes_at_big_box": policy.pushes_at_big / (episodes * n_agents),
             "joint_pushes": ends["big box"] / episodes,
             "p_joined": p,
-            "hysteresis_bound": 15.0 * p / (1.0 - p) if p < 1.0 else float("inf"),
+            "hysteresis_bound": (bound := 15.0 * p / (1.0 - p) if p < 1.0 else float("inf")),
+            "hysteresis_bound_scaled_td": float(np.sqrt(bound)),
             "duration": {MACRO_ACTIONS[a]: float(np.mean(v)) for a, v in sorted(durations.items())}}
 
 
