@@ -17,9 +17,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
+from learners import checkpoint as ckpt
+from learners.base import EnvSpec
 from learners.config import Config
+from learners.registry import make_learner
 from learners.rollout import CLI_EVAL_STREAM, derive_seed, greedy_episode
+from learners.train import make_env
+from macmujoco.registry import portable_options
 
 
 @dataclass
@@ -71,8 +77,6 @@ def eval_config(run_cfg: Config, backend: str | None = None,
     """The run's config moved to another backend / with changed env options (``env_options``
     on top of the run's). Moving to another backend drops the physics clock options its
     env does not take (:func:`macmujoco.registry.portable_options`)."""
-    from macmujoco.registry import portable_options
-
     changes: dict[str, Any] = {}
     options = dict(run_cfg.env_options)
     if backend is not None:
@@ -89,10 +93,6 @@ def load_policy(run_dir: str | Path, *, checkpoint: str | Path | None = None,
                 backend: str | None = None,
                 env_options: dict | None = None) -> tuple[Config, Any, dict[str, Any]]:
     """(config for evaluation, learner with the saved weights, checkpoint counters)."""
-    from learners import checkpoint as ckpt
-    from learners.base import EnvSpec, make_learner
-    from learners.train import make_env
-
     run_dir = Path(run_dir)
     path = Path(checkpoint) if checkpoint is not None else ckpt.latest_checkpoint(run_dir)
     state = ckpt.load(path)
@@ -120,10 +120,6 @@ def evaluate_run(run_dir: str | Path, *, episodes: int = 20, backend: str | None
                  checkpoint: str | Path | None = None, video: str | Path | None = None,
                  torch_threads: int = 1) -> EvalReport:
     """Run ``episodes`` greedy episodes of the saved policy (and optionally a video)."""
-    import torch
-
-    from learners.train import make_env
-
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes={episodes!r} must be an integer >= 1")
     torch.set_num_threads(torch_threads)
@@ -131,18 +127,19 @@ def evaluate_run(run_dir: str | Path, *, episodes: int = 20, backend: str | None
                                          env_options=env_options)
     seed = cfg.seed if seed is None else seed
     env = make_env(cfg)
-    results = [greedy_episode(learner, env, cfg.gamma, derive_seed(seed, CLI_EVAL_STREAM, k))
+    results = [greedy_episode(learner, env, derive_seed(seed, CLI_EVAL_STREAM, k))
                for k in range(episodes)]
     env.close()
     report = EvalReport(
         run_dir=str(run_dir), checkpoint=counters["checkpoint"],
         trained_episodes=int(counters["episode"]), env=cfg.env, backend=cfg.backend,
         env_options=dict(cfg.env_options), episodes=episodes, gamma=cfg.gamma,
-        discounted=[r.discounted for r in results], returns=[r.ret for r in results],
+        discounted=[r.discounted(cfg.gamma) for r in results],
+        returns=[r.episode_return for r in results],
         ticks=[r.ticks for r in results], terminated=[r.terminated for r in results],
     )
     if video is not None:
-        from eval.video import record_greedy_video
+        from eval.video import record_greedy_video  # the renderer
 
         record_greedy_video(learner, cfg, video, seed=derive_seed(seed, CLI_EVAL_STREAM, 0))
     return report

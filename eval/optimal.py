@@ -1,34 +1,31 @@
 """The scripted optimal return of a run's domain: the dash-dot line of the curves.
 
-:func:`optimal_for_config` runs the domain's reference scripted policy (the one of
-:mod:`eval.bench.optimal`: ``optimal`` for Box Pushing and Capture Target, ``scripted``
-for the Warehouse; :func:`macmujoco.policies.make_policy`) in the run's environment
-(same backend, grid, horizon, action kind and options) and returns the mean discounted
-return ``sum_t gamma^t r_t`` with the run's gamma, the measure of the learning curves.
+:func:`optimal_for_config` runs the domain's reference scripted policy
+(:func:`macmujoco.policies.reference_policy`: ``optimal`` for Box Pushing and Capture
+Target, ``scripted`` for the Warehouse) in the run's environment (same backend, grid,
+horizon, action kind and options) and returns the mean discounted return
+``sum_t gamma^t r_t`` with the run's gamma, the measure of the learning curves.
 Deterministic domains take one episode; stochastic ones (Capture Target) the
-benchmark's number of seeds (200 abstract, 40 MuJoCo). Torch-free.
+benchmark's number of seeds (:mod:`eval.bench.optimal`: 200 abstract, 40 MuJoCo).
+:func:`write_optimal` keeps it in a run directory (``optimal.json``). Torch-free.
 """
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import macmujoco
-from eval.bench.optimal import DEFAULT_EPISODES, POLICY, STOCHASTIC
+from eval.bench.optimal import DEFAULT_EPISODES, STOCHASTIC
 from learners.config import Config
-from learners.rollout import derive_seed, discounted_return
-from macmujoco.policies import make_policy, policy_names
+from learners.rollout import derive_seed
+from macmujoco.policies import make_policy, policy_names, reference_policy, run_episode
 
 #: seed stream of the scripted episodes (distinct from the training/eval streams).
 OPTIMAL_STREAM = 7
-
-
-def reference_policy(env_id: str) -> str | None:
-    """Name of the domain's reference scripted policy, or None if it has none (yet)."""
-    name = POLICY.get(env_id)
-    return name if name is not None and name in policy_names(env_id) else None
 
 
 def scripted_optimal_return(env: Any, gamma: float, episodes: int = 1,
@@ -42,19 +39,8 @@ def scripted_optimal_return(env: Any, gamma: float, episodes: int = 1,
         raise KeyError(f"{env.env_id} has no reference scripted policy; "
                        f"available: {policy_names(env.env_id)}")
     policy = make_policy(name, env)
-    agent0 = env.possible_agents[0]
-    values = []
-    for k in range(episodes):
-        s = derive_seed(seed, OPTIMAL_STREAM, k)
-        obs, infos = env.reset(seed=s)
-        policy.reset(s)
-        rewards: list[float] = []
-        done = False
-        while not done:
-            obs, rew, terms, truncs, infos = env.step(policy.act(obs, infos))
-            rewards.append(float(rew[agent0]))
-            done = bool(terms[agent0] or truncs[agent0])
-        values.append(discounted_return(rewards, gamma))
+    values = [run_episode(env, policy, derive_seed(seed, OPTIMAL_STREAM, k)).discounted(gamma)
+              for k in range(episodes)]
     return float(np.mean(values))
 
 
@@ -74,3 +60,13 @@ def optimal_for_config(config: dict[str, Any] | Config,
         return scripted_optimal_return(env, cfg.gamma, episodes=episodes, seed=cfg.seed)
     finally:
         env.close()
+
+
+def write_optimal(cfg: Config, run_dir: str | Path) -> float | None:
+    """Compute the scripted optimal return of ``cfg``'s domain into ``run_dir/optimal.json``
+    (read back by the curves); None, and no file, where the domain has none."""
+    value = optimal_for_config(cfg)
+    if value is not None:
+        (Path(run_dir) / "optimal.json").write_text(json.dumps(
+            {"discounted": value, "policy": reference_policy(cfg.env), "gamma": cfg.gamma}))
+    return value

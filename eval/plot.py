@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from eval.optimal import optimal_for_config, write_optimal
 from learners.config import PRIMITIVE_ALGOS
 
 #: config fields that do not define a curve (runs differing only here are pooled).
@@ -241,8 +242,6 @@ def plot_runs(run_dirs: Sequence[str | Path], out: str | Path, *, window: int = 
     groups = group_curves(curves)
     lines: dict[str, float] = {}
     if optimal:
-        from eval.optimal import optimal_for_config
-
         domains: dict[str, tuple[dict, Path]] = {}
         # the macro-action optimum is the reference line (as in the paper's MA-vs-PA plots)
         for c in sorted(curves, key=lambda c: c.config.get("algo") in PRIMITIVE_ALGOS):
@@ -255,3 +254,11 @@ def plot_runs(run_dirs: Sequence[str | Path], out: str | Path, *, window: int = 
                 label = "optimal" if len(domains) == 1 else f"optimal: {name}"
                 lines[label] = value
     return plot_groups(groups, out, window=window, optimal=lines, title=title)
+
+
+def run_curve(trainer: Any) -> Path:
+    """End-of-run output of a :class:`learners.train.Trainer`: the domain's scripted
+    optimum into ``optimal.json`` (:func:`eval.optimal.write_optimal`), then the run's
+    learning curve ``curve.png``."""
+    write_optimal(trainer.cfg, trainer.run_dir)
+    return plot_runs([trainer.run_dir], trainer.run_dir / "curve.png")

@@ -1,8 +1,9 @@
-"""What every learner shares: :class:`EnvSpec`, the :class:`Learner` base and :func:`make_learner`.
+"""What every learner shares: :class:`EnvSpec` and the :class:`Learner` base.
 
 The algorithms live one per module: :mod:`learners.dec_hddrqn` (Dec-HDDRQN with
 Mac-CERTs, paper eq. 1-2), :mod:`learners.cen_ddrqn` (Cen-DDRQN with Mac-JERTs,
-eq. 3-6) and :mod:`learners.dec_hdrqn` (the primitive-action Dec-HDRQN baseline).
+eq. 3-6) and :mod:`learners.dec_hdrqn` (the primitive-action Dec-HDRQN baseline);
+:func:`learners.registry.make_learner` builds one by name.
 
 Learner interface
 =================
@@ -399,24 +400,6 @@ def unroll(net: torch.nn.Module, x: torch.Tensor, h0: Any, burn_in: int) -> torc
     with torch.no_grad():
         _, h = net(x[..., :burn_in, :], h0)
     return net(x[..., burn_in:, :], h)[0]
-
-
-def make_learner(cfg: Any, spec: EnvSpec) -> Learner:
-    """The learner named by ``cfg.algo``: ``"dec-hddrqn"``, ``"cen-ddrqn"`` (conditional
-    target, eq. 6), ``"cen-ddrqn-uncond"`` (eq. 5) or ``"dec-hdrqn"`` (primitive actions)."""
-    from learners.cen_ddrqn import CenDDRQN
-    from learners.dec_hddrqn import DecHDDRQN
-    from learners.dec_hdrqn import DecHDRQN
-
-    table = {
-        "dec-hddrqn": lambda: DecHDDRQN(cfg, spec),
-        "cen-ddrqn": lambda: CenDDRQN(cfg, spec, target="conditional"),
-        "cen-ddrqn-uncond": lambda: CenDDRQN(cfg, spec, target="unconditional"),
-        "dec-hdrqn": lambda: DecHDRQN(cfg, spec),
-    }
-    if cfg.algo not in table:
-        raise ValueError(f"algo={cfg.algo!r} is not allowed; choose one of {sorted(table)}")
-    return table[cfg.algo]()
 
 
 def _first(v: Any) -> Any:

@@ -1,8 +1,9 @@
-"""The learner subcommands of ``macmujoco``: ``train``, ``eval``, ``plot`` and ``sweep``.
+"""The command-line surface of the learners: the parsers of ``macmujoco train``, ``eval``,
+``plot`` and ``sweep`` and how their arguments resolve to a :class:`~learners.config.Config`.
 
-Parsers are built without importing torch (``macmujoco --help`` stays fast); each
-``run_*`` imports the heavy modules it needs. The thin modules
-``macmujoco/cli/{train,eval,plot,sweep}.py`` expose these as ``add_parser``/``run``.
+Parsers are built without importing torch (``macmujoco --help`` stays fast). The
+subcommands that run them (and join the learners with :mod:`eval`) are
+``macmujoco/cli/{train,eval,plot,sweep}.py``.
 
 Config resolution for ``train``/``sweep`` (later steps win):
 
@@ -17,7 +18,6 @@ Config resolution for ``train``/``sweep`` (later steps win):
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -159,7 +159,7 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def _flag_overrides(args: argparse.Namespace) -> list[str]:
+def flag_overrides(args: argparse.Namespace) -> list[str]:
     out = []
     for name in field_names():
         v = getattr(args, f"cfg_{name}", None)
@@ -170,7 +170,7 @@ def _flag_overrides(args: argparse.Namespace) -> list[str]:
 
 def config_from_args(args: argparse.Namespace) -> tuple[Config, str]:
     """The resolved Config and a short name for it (the preset or YAML stem)."""
-    flags = _flag_overrides(args)
+    flags = flag_overrides(args)
     overrides = flags + list(args.overrides)
     env_opts = [f"env_options.{o}" if "=" in o else o for o in args.env_options]
     for o in args.env_options:
@@ -217,123 +217,3 @@ def unique_dir(path: Path) -> Path:
     while Path(f"{path}-{k}").exists():
         k += 1
     return Path(f"{path}-{k}")
-
-
-# ------------------------------------------------------------------- train
-def run_train(args: argparse.Namespace) -> int:
-    from learners.train import Trainer
-
-    progress = not args.quiet
-    if args.resume:
-        from learners.train import RESUMABLE_CHANGES
-
-        given = dict(parse_override(o) for o in _flag_overrides(args) + list(args.overrides))
-        bad = [k for k in given if k not in RESUMABLE_CHANGES]
-        bad += (["--env-option"] if args.env_options else []) \
-            + (["--config"] if args.config else []) + (["--out"] if args.out else [])
-        if bad:
-            raise ValueError(f"--resume continues a run with its own config; only "
-                             f"{list(RESUMABLE_CHANGES)} may change (got {bad})")
-        trainer = Trainer.resume(args.resume, changes=given, progress=progress)
-        print(f"resuming {args.resume} at episode {trainer.episode} of {trainer.cfg.episodes}",
-              file=sys.stderr)
-    else:
-        cfg, name = config_from_args(args)
-        main_job = not args.config and not _flag_overrides(args) and not args.overrides \
-            and not args.env_options
-        overwrite = args.overwrite
-        if args.out:
-            out = Path(args.out)
-        elif main_job:
-            # the README's main job always writes runs/quick (a re-run replaces it)
-            out = Path("runs") / DEFAULT_PRESET
-            if out.exists():
-                print(f"replacing the previous main-job run in {out}", file=sys.stderr)
-            overwrite = True
-        else:
-            out = unique_dir(Path("runs") / default_run_name(cfg, name))
-        try:
-            trainer = Trainer(cfg, out, progress=progress, overwrite=overwrite)
-        except FileExistsError as exc:
-            raise ValueError(str(exc)) from None
-        print(f"training {cfg.algo} on {cfg.env} ({cfg.backend}"
-              f"{f', {cfg.grid_size}x{cfg.grid_size}' if cfg.grid_size else ''}) for "
-              f"{cfg.episodes} episodes, seed {cfg.seed}, base config {name!r} -> {out}",
-              file=sys.stderr)
-    try:
-        result = trainer.train(plot=not args.no_plot, video=not args.no_video)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted; continue with: macmujoco train --resume {trainer.run_dir}",
-              file=sys.stderr)
-        return 130
-    run_dir = result.run_dir
-    ev = "n/a" if result.last_eval is None else f"{result.last_eval:.3f}"
-    print(f"done: {result.episodes} episodes, {result.ticks} ticks, {result.updates} updates "
-          f"in {result.wall_time:.1f} s; last greedy discounted return {ev}")
-    print(f"run directory: {run_dir}")
-    print(f"  metrics:     {run_dir / 'metrics.csv'}")
-    print(f"  tensorboard: {run_dir / 'tb'}")
-    if result.curve:
-        print(f"  curve:       {result.curve}")
-    if result.video:
-        print(f"  video:       {result.video}")
-    return 0
-
-
-# -------------------------------------------------------------------- eval
-def parse_env_options(items: list[str]) -> dict[str, Any]:
-    """``["turtlebot_speed=0.8"]`` -> ``{"turtlebot_speed": 0.8}`` (values as YAML)."""
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items:
-        if "=" not in item:
-            raise ValueError(f"--env-option {item!r} must look like key=value")
-        k, v = item.split("=", 1)
-        out[k.strip()] = yaml.safe_load(v) if v.strip() else ""
-    return out
-
-
-def run_eval(args: argparse.Namespace) -> int:
-    from eval.evaluate import evaluate_run, write_report
-
-    report = evaluate_run(args.run, episodes=args.episodes, backend=args.backend,
-                          env_options=parse_env_options(args.env_options), seed=args.seed,
-                          checkpoint=args.checkpoint, video=args.video)
-    print(report.summary())
-    if args.video:
-        print(f"video: {args.video}")
-    if args.json:
-        print(f"report: {write_report(report, args.json)}")
-    return 0
-
-
-# -------------------------------------------------------------------- plot
-def run_plot(args: argparse.Namespace) -> int:
-    from eval.plot import plot_runs
-
-    if args.smooth < 1:
-        raise ValueError(f"--smooth {args.smooth} must be >= 1")
-    out = plot_runs(args.runs, args.out, window=args.smooth, title=args.title,
-                    optimal=not args.no_optimal)
-    print(f"curves: {out}")
-    return 0
-
-
-# ------------------------------------------------------------------- sweep
-def run_sweep(args: argparse.Namespace) -> int:
-    from learners.sweep import sweep
-
-    seeds = parse_seeds(args.seeds)
-    if args.workers < 1:
-        raise ValueError(f"--workers {args.workers} must be >= 1")
-    if args.cfg_seed is not None or any(o.startswith("seed=") for o in args.overrides):
-        raise ValueError("use --seeds (not --seed) with sweep")
-    cfg, name = config_from_args(args)
-    out = Path(args.out) if args.out else \
-        Path("runs") / f"{default_run_name(cfg, name, with_seed=False)}_sweep"
-    result = sweep(cfg, seeds, out, workers=args.workers, video=args.video)
-    for line in result.lines:
-        print(line)
-    print(f"curves: {result.curves}")
-    return 0 if not result.failed else 1

@@ -1,17 +1,19 @@
-"""Seeds and greedy rollouts shared by the training loop, ``macmujoco eval`` and videos.
+"""Seeds of the run's episodes, and a learner seen as a policy (greedy rollouts).
 
 Every episode is reset from a seed derived from the run seed and the episode's position
 (:func:`derive_seed`), so an episode does not depend on how many episodes ran before it
 in this process: that is what makes a resumed run replay the uninterrupted one exactly.
+A greedy episode is the one episode loop of :func:`macmujoco.policies.run_episode`
+run with :class:`GreedyPolicy`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from macmujoco.policies.episode import EpisodeResult, run_episode
 
 #: seed streams (the second key of :func:`derive_seed`).
 TRAIN_STREAM = 0
@@ -32,50 +34,26 @@ def derive_seed(*keys: int) -> int:
     return int(np.random.SeedSequence([int(k) for k in keys]).generate_state(1, np.uint32)[0])
 
 
-def discounted_return(rewards: list[float] | np.ndarray, gamma: float) -> float:
-    """``sum_t gamma**t * r_t`` with t counted in ticks from 0 (the paper's evaluation)."""
-    r = np.asarray(rewards, dtype=np.float64)
-    return float(np.sum(r * gamma ** np.arange(len(r), dtype=np.float64)))
+class GreedyPolicy:
+    """A learner as a policy acting greedily (``act(..., epsilon=0.0)``).
 
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """Outcome of one episode: ``discounted`` = sum_t gamma^t r_t, ``ret`` = sum_t r_t."""
-
-    discounted: float
-    ret: float
-    ticks: int
-    terminated: bool
-
-
-FrameHook = Callable[[Any, dict, int, float], None]
-
-
-def greedy_episode(learner: Any, env: Any, gamma: float, seed: int,
-                   on_tick: FrameHook | None = None) -> EpisodeResult:
-    """Run one greedy episode (``act(..., epsilon=0.0)``) of ``learner`` in ``env``.
-
-    ``on_tick(env, infos, tick, return_so_far)`` is called after the reset and after
-    every step (for videos). Nothing is recorded into the learner's replay, and the
-    learner's training random stream is not touched: ``act`` gets its own stream,
-    seeded from ``seed`` (a greedy act draws nothing from it anyway).
+    Nothing is recorded into the learner's replay, and the learner's training random
+    stream is not touched: ``act`` gets its own stream, seeded from the episode's seed
+    (a greedy act draws nothing from it anyway).
     """
-    obs, infos = env.reset(seed=seed)
-    learner.reset_episode()
-    rng = np.random.default_rng(seed)
-    agent0 = env.possible_agents[0]
-    rewards: list[float] = []
-    total = 0.0
-    if on_tick is not None:
-        on_tick(env, infos, 0, 0.0)
-    terminated = truncated = False
-    while not (terminated or truncated):
-        actions = learner.act(obs, infos, 0.0, rng=rng)
-        obs, rew, terms, truncs, infos = env.step(actions)
-        r = float(rew[agent0])
-        rewards.append(r)
-        total += r
-        terminated, truncated = bool(terms[agent0]), bool(truncs[agent0])
-        if on_tick is not None:
-            on_tick(env, infos, len(rewards), total)
-    return EpisodeResult(discounted_return(rewards, gamma), total, len(rewards), terminated)
+
+    def __init__(self, learner: Any) -> None:
+        self.learner = learner
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.learner.reset_episode()
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict]) -> dict[str, int]:
+        return self.learner.act(obs, infos, 0.0, rng=self.rng)
+
+
+def greedy_episode(learner: Any, env: Any, seed: int) -> EpisodeResult:
+    """One greedy episode of ``learner`` in ``env`` from ``env.reset(seed=seed)``."""
+    return run_episode(env, GreedyPolicy(learner), seed)

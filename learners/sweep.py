@@ -4,8 +4,9 @@ Each seed ``s`` trains ``cfg.replace(seed=s)`` into ``out/seed_<s>`` in its own 
 (``spawn`` start method, one torch thread: ``OMP_NUM_THREADS=1`` is set before torch is
 imported and ``torch.set_num_threads(cfg.torch_threads)`` by the loop). A seed directory
 that already has a checkpoint is resumed (a finished one just reports), so an
-interrupted sweep is continued by running the same command again. At the end the seeds
-are plotted together into ``out/curves.png``.
+interrupted sweep is continued by running the same command again. Each finished seed
+runs the end-of-run ``outputs`` it is given (``macmujoco sweep --video``: final.mp4);
+``macmujoco sweep`` then plots the seeds together into ``out/curves.png``.
 
 This module imports torch only inside the worker.
 """
@@ -16,23 +17,32 @@ import multiprocessing as mp
 import os
 import sys
 import time
+from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from tqdm import tqdm
 
 from learners.config import Config
+
+if TYPE_CHECKING:
+    from learners.train import Output
 
 
 @dataclass
 class SweepResult:
-    """What :func:`sweep` did: per-seed summary lines, the run dirs, the curve file."""
+    """What :func:`sweep` did: per-seed summary lines, the run dirs, the curve file
+    (set by whoever plots them)."""
 
     out: Path
     runs: list[Path]
     lines: list[str] = field(default_factory=list)
     curves: Path | None = None
     failed: list[int] = field(default_factory=list)
+    #: the run dirs of the seeds that finished (or reported)
+    done: list[Path] = field(default_factory=list)
 
 
 def seed_dir(out: str | Path, seed: int) -> Path:
@@ -40,11 +50,13 @@ def seed_dir(out: str | Path, seed: int) -> Path:
     return Path(out) / f"seed_{seed}"
 
 
-def train_seed(cfg_dict: dict[str, Any], run_dir: str, video: bool = False) -> dict[str, Any]:
-    """Train (or resume) one seed; runs in a worker process. Returns a summary dict."""
+def train_seed(cfg_dict: dict[str, Any], run_dir: str,
+               outputs: Mapping[str, Output] | None = None) -> dict[str, Any]:
+    """Train (or resume) one seed; runs in a worker process (``outputs``: module-level
+    functions, so that they pickle). Returns a summary dict."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MKL_NUM_THREADS", "1")
-    from learners import checkpoint as ckpt
+    from learners import checkpoint as ckpt  # torch: only in the worker, after the env vars
     from learners.train import Trainer
 
     cfg = Config.from_dict(cfg_dict)
@@ -63,7 +75,7 @@ def train_seed(cfg_dict: dict[str, Any], run_dir: str, video: bool = False) -> d
     else:
         trainer = Trainer(cfg, path, progress=False, overwrite=True)
         resumed_at = None
-    r = trainer.train(plot=False, video=video)
+    r = trainer.train(outputs=outputs)
     return {"seed": cfg.seed, "run_dir": str(path), "episodes": r.episodes,
             "wall_time": r.wall_time, "elapsed": time.perf_counter() - t0,
             "last_eval": r.last_eval, "resumed_at": resumed_at}
@@ -77,10 +89,9 @@ def _line(s: dict[str, Any]) -> str:
 
 
 def sweep(cfg: Config, seeds: list[int], out: str | Path, *, workers: int = 2,
-          video: bool = False, plot: bool = True, progress: bool = True) -> SweepResult:
-    """Train ``cfg`` for every seed (``workers`` processes; 1 = in this process)."""
-    from tqdm import tqdm
-
+          outputs: Mapping[str, Output] | None = None, progress: bool = True) -> SweepResult:
+    """Train ``cfg`` for every seed (``workers`` processes; 1 = in this process), each
+    finished seed running ``outputs`` (see :meth:`learners.train.Trainer.train`)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg.to_yaml(out / "sweep_config.yaml")
@@ -90,12 +101,12 @@ def sweep(cfg: Config, seeds: list[int], out: str | Path, *, workers: int = 2,
     bar = tqdm(total=len(seeds), unit="seed", disable=not progress, desc="sweep")
     if workers == 1:
         for s, (d, run_dir) in jobs.items():
-            summaries[s] = train_seed(d, run_dir, video)
+            summaries[s] = train_seed(d, run_dir, outputs)
             bar.update(1)
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(workers, len(seeds)), mp_context=ctx) as pool:
-            futures = {pool.submit(train_seed, d, run_dir, video): s
+            futures = {pool.submit(train_seed, d, run_dir, outputs): s
                        for s, (d, run_dir) in jobs.items()}
             for fut in as_completed(futures):
                 s = futures[fut]
@@ -107,9 +118,5 @@ def sweep(cfg: Config, seeds: list[int], out: str | Path, *, workers: int = 2,
                 bar.update(1)
     bar.close()
     result.lines = [_line(summaries[s]) for s in seeds if s in summaries]
-    if plot and summaries:
-        from eval.plot import plot_runs
-
-        done = [seed_dir(out, s) for s in seeds if s in summaries]
-        result.curves = plot_runs(done, out / "curves.png")
+    result.done = [seed_dir(out, s) for s in seeds if s in summaries]
     return result

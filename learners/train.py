@@ -8,8 +8,8 @@ directory::
         metrics.csv          one row per training episode (see METRIC_COLUMNS)
         tb/                  TensorBoard events
         checkpoints/         ep0000500.pt ... written atomically every checkpoint_every
-        curve.png            learning curve with the scripted optimal return (end of run)
-        final.mp4            a greedy episode of the final policy (end of run)
+        ...                  what the end-of-run outputs write (``train(outputs=...)``;
+                             ``macmujoco train`` hands it curve.png and final.mp4)
 
 Loop (ticks are decision steps, counted over the whole run):
 
@@ -27,6 +27,11 @@ Loop (ticks are decision steps, counted over the whole run):
   learner's ``state_dict()`` (networks, targets, optimisers, its RNGs, replay), the
   global RNG states, the counters and all metric rows.
 
+``train(until=...)`` stops the loop early (the learning benchmark stops at a target
+return); ``train(outputs=...)`` runs callables at the end of a finished run (the
+learning curve and the video of :mod:`eval`, supplied by the CLI: this layer imports
+nothing above it).
+
 Resuming loads the newest checkpoint, truncates ``metrics.csv`` to it and continues; as
 every episode's env seed depends only on (seed, episode) and all other state is in the
 checkpoint, the resumed run is identical to the uninterrupted one (``wall_time`` aside).
@@ -40,18 +45,22 @@ import os
 import random
 import shutil
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 import macmujoco
 from learners import checkpoint as ckpt
+from learners.base import EnvSpec
 from learners.config import Config
+from learners.registry import make_learner
 from learners.rollout import EVAL_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
+from macmujoco.registry import portable_options
 
 METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_return",
                   "epsilon", "hysteresis", "loss", "updates", "wall_time")
@@ -85,8 +94,6 @@ def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | Non
     options that backend does not take, and / or with other options)."""
     kw = cfg.env_kwargs()
     if backend is not None and backend != kw["backend"]:
-        from macmujoco.registry import portable_options
-
         kw = {**portable_options(cfg.env, backend, kw), "backend": backend}
     if env_options:
         kw.update(env_options)
@@ -101,8 +108,6 @@ def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | Non
 
 def default_learner_factory(cfg: Config, env: Any) -> Any:
     """``make_learner(cfg, EnvSpec.from_env(env))``."""
-    from learners.base import EnvSpec, make_learner
-
     return make_learner(cfg, EnvSpec.from_env(env))
 
 
@@ -131,8 +136,13 @@ class TrainResult:
     updates: int
     wall_time: float
     last_eval: float | None
-    curve: Path | None = None
-    video: Path | None = None
+    #: what the end-of-run outputs wrote: name -> path (e.g. ``curve``, ``video``)
+    outputs: dict[str, Path] = field(default_factory=dict)
+
+
+#: an end-of-run output: called with the finished :class:`Trainer`, returns the file it
+#: wrote (or None).
+Output = Callable[["Trainer"], "Path | None"]
 
 
 def init_weights(learner: Any, cfg: Config) -> Path:
@@ -316,22 +326,24 @@ class Trainer:
     def evaluate(self, e: int) -> float:
         """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e)."""
         cfg = self.cfg
-        vals = [greedy_episode(self.learner, self.eval_env, cfg.gamma,
-                               derive_seed(cfg.seed, EVAL_STREAM, e, k)).discounted
+        vals = [greedy_episode(self.learner, self.eval_env,
+                               derive_seed(cfg.seed, EVAL_STREAM, e, k)).discounted(cfg.gamma)
                 for k in range(cfg.eval_episodes)]
         return float(np.mean(vals))
 
     # ----------------------------------------------------------------- train
-    def train(self, stop_after: int | None = None, *, plot: bool = True,
-              video: bool = True) -> TrainResult:
-        """Run until ``cfg.episodes`` episodes are done (or ``stop_after`` more episodes,
-        which leaves the run as if it had been killed: no final checkpoint or outputs).
+    def train(self, stop_after: int | None = None, *,
+              until: Callable[[Trainer], bool] | None = None,
+              outputs: Mapping[str, Output] | None = None) -> TrainResult:
+        """Run until ``cfg.episodes`` episodes are done, or stop early: after ``stop_after``
+        more episodes, or after the first episode for which ``until(self)`` is true
+        (``self.rows[-1]`` is that episode's metrics row). A stopped run is left as if it
+        had been killed: no final checkpoint or outputs; it can be resumed.
 
-        At the end: a final checkpoint, ``curve.png`` (``plot``) and ``final.mp4``
-        (``video``) in the run directory.
+        At the end of a finished run: a final checkpoint, then every one of ``outputs``
+        (name -> ``output(self)``, e.g. the learning curve and a video) in order; the
+        paths they return are ``TrainResult.outputs``.
         """
-        from tqdm import tqdm
-
         cfg = self.cfg
         writer = None
         if self.tensorboard:
@@ -372,6 +384,9 @@ class Trainer:
                 bar.update(1)
                 if eval_ret is not None:
                     bar.set_postfix(eval=f"{eval_ret:.2f}", eps=f"{eps:.2f}", refresh=False)
+                if until is not None and until(self):
+                    stopped = True
+                    break
         finally:
             csv_file.close()
             bar.close()
@@ -384,32 +399,11 @@ class Trainer:
         if not ckpt.list_checkpoints(self.run_dir) or \
                 ckpt.list_checkpoints(self.run_dir)[-1][0] != self.episode:
             self.save_checkpoint()
-        if plot:
-            from eval.plot import plot_runs
-
-            self.write_optimal()
-
-            result.curve = plot_runs([self.run_dir], self.run_dir / "curve.png")
-        if video:
-            from eval.video import record_greedy_video
-
-            result.video = record_greedy_video(self.learner, self.cfg,
-                                               self.run_dir / "final.mp4",
-                                               backend=self.cfg.video_backend)
+        for name, output in (outputs or {}).items():
+            path = output(self)
+            if path is not None:
+                result.outputs[name] = Path(path)
         return result
-
-    def write_optimal(self) -> float | None:
-        """Compute the scripted optimal return of the domain into ``optimal.json``."""
-        import json
-
-        from eval.optimal import optimal_for_config, reference_policy
-
-        value = optimal_for_config(self.cfg)
-        if value is not None:
-            (self.run_dir / "optimal.json").write_text(json.dumps(
-                {"discounted": value, "policy": reference_policy(self.cfg.env),
-                 "gamma": self.cfg.gamma}))
-        return value
 
     @staticmethod
     def _log_tb(writer: Any, row: list[Any]) -> None:
@@ -425,8 +419,7 @@ class Trainer:
             writer.add_scalar("eval/return", r["eval_return"], step)
 
 
-def train(cfg: Config, run_dir: str | Path, **kwargs: Any) -> TrainResult:
+def train(cfg: Config, run_dir: str | Path, *, outputs: Mapping[str, Output] | None = None,
+          **kwargs: Any) -> TrainResult:
     """Train ``cfg`` into ``run_dir`` (see :class:`Trainer`); returns the summary."""
-    plot = kwargs.pop("plot", True)
-    video = kwargs.pop("video", True)
-    return Trainer(cfg, run_dir, **kwargs).train(plot=plot, video=video)
+    return Trainer(cfg, run_dir, **kwargs).train(outputs=outputs)

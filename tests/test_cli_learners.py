@@ -165,8 +165,7 @@ def test_sweep_runs_seeds_in_spawned_processes(tmp_path, capsys):
 
     cfg = Config.from_dict(yaml.safe_load((out / "seed_0" / "config.yaml").read_text()))
     assert cfg.seed == 0 and cfg.torch_threads == 1
-    Trainer(cfg, tmp_path / "here", progress=False, tensorboard=False).train(
-        plot=False, video=False)
+    Trainer(cfg, tmp_path / "here", progress=False, tensorboard=False).train()
     assert no_wall(rows(tmp_path / "here")) == no_wall(s0)
     # running the same sweep again resumes the finished seeds: nothing changes
     assert main(["sweep", "--seeds", "0-1", "--workers", "1", "--algo", "dec-hddrqn",

@@ -14,7 +14,6 @@ from learners.base import (
     EnvSpec,
     hysteretic_square,
     hysteretic_weight,
-    make_learner,
     semi_mdp_double_q_loss,
 )
 from learners.cen_ddrqn import (
@@ -25,6 +24,7 @@ from learners.cen_ddrqn import (
 )
 from learners.config import Config
 from learners.networks import FUSED_MIN_STEPS, AgentQNets, RecurrentQNet
+from learners.registry import make_learner
 
 SPEC = EnvSpec(agents=("a", "b"), obs_dims=(1, 1), n_actions=(6, 6), state_dim=2,
                action_kind="macro", horizon=10)

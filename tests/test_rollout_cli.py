@@ -13,16 +13,10 @@ import pytest
 import macmujoco
 from macmujoco import registry
 from macmujoco.cli import main
-from macmujoco.cli.rollout import (
-    FrameSink,
-    discounted,
-    frames_per_tick,
-    parse_env_options,
-    parse_value,
-    run_episode,
-)
+from macmujoco.cli.options import parse_env_options, parse_value
 from macmujoco.envs.base import MacroEnv
-from macmujoco.policies import POLICIES, Policy, make_policy
+from macmujoco.policies import POLICIES, Policy, discounted_return, make_policy
+from macmujoco.render.recording import FrameSink, frames_per_tick, record_episode
 from macmujoco.status import Status
 
 BLUE = (0, 0, 200)
@@ -218,7 +212,7 @@ def test_frames_inside_ticks_through_control_hooks(tiny, tmp_path, capsys):
             seen.append((env._sub, tick, [lab.text for lab in labels]))
 
     sink = Sink(env, tmp_path / "x.mp4", 4, None, "t")
-    stats = run_episode(env, make_policy("optimal", env), 0, sink=sink, per_tick=4)
+    stats = record_episode(env, make_policy("optimal", env), 0, sink=sink, per_tick=4)
     sink.writer.abort()
     assert stats.ticks == 4 and env.sim.control_hooks == []  # hook removed afterwards
     # per tick: control updates 1, 2, 3 inside the tick, then the end-of-tick frame
@@ -274,7 +268,7 @@ def test_parse_values():
     assert parse_env_options(["a=1", "b=x=y"]) == {"a": 1, "b": "x=y"}
     with pytest.raises(ValueError, match="key=value"):
         parse_env_options(["=3"])
-    assert discounted([1.0, 1.0, 1.0], 0.5) == 1.75
+    assert discounted_return([1.0, 1.0, 1.0], 0.5) == 1.75
 
 
 # ------------------------------------------------------- real abstract Box Pushing
@@ -321,7 +315,7 @@ def test_mujoco_box_pushing_bad_camera(tmp_path, capsys):
 
 
 def test_default_policy():
-    from macmujoco.cli.rollout import default_policy
+    from macmujoco.policies import default_policy
 
     assert default_policy(["optimal", "random"]) == "optimal"
     assert default_policy(["random", "scripted"]) == "scripted"

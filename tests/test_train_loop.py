@@ -148,7 +148,7 @@ def test_global_rng_state_round_trip(tmp_path):
 @pytest.fixture(scope="module")
 def full_run(tmp_path_factory):
     run = tmp_path_factory.mktemp("runs") / "full"
-    result = Trainer(TINY, run, progress=False).train(plot=False, video=False)
+    result = Trainer(TINY, run, progress=False).train()
     return run, result
 
 
@@ -221,7 +221,7 @@ def test_evaluation_settings_leave_training_bit_for_bit_unchanged(full_run, tmp_
     run_a, _ = full_run
     other = TINY.replace(eval_every=3, eval_episodes=1)
     run_b = tmp_path / "other_eval"
-    Trainer(other, run_b, progress=False, tensorboard=False).train(plot=False, video=False)
+    Trainer(other, run_b, progress=False, tensorboard=False).train()
     cols = ("episode", "ticks", "episode_ticks", "train_return", "epsilon", "hysteresis",
             "loss", "updates")
     ra, rb = read_rows(run_a), read_rows(run_b)
@@ -258,7 +258,7 @@ def test_target_network_syncs_every_target_update_every_ticks(tmp_path):
     trainer = Trainer(cfg, tmp_path / "sync", progress=False, tensorboard=False,
                       learner_factory=factory)
     holder["trainer"] = trainer
-    trainer.train(plot=False, video=False)
+    trainer.train()
     assert trainer.ticks >= 74
     assert calls == list(range(37, trainer.ticks + 1, 37))
 
@@ -267,12 +267,12 @@ def test_same_seed_same_run_and_resume_after_stop_is_exact(full_run, tmp_path):
     run_a, _ = full_run
     run_b = tmp_path / "stopped"
     # "killed" after 17 episodes: checkpoint at 10, metrics rows up to 17
-    Trainer(TINY, run_b, progress=False).train(stop_after=17, plot=False, video=False)
+    Trainer(TINY, run_b, progress=False).train(stop_after=17)
     assert len(read_rows(run_b)) == 17
     assert [e for e, _ in ckpt.list_checkpoints(run_b)] == [10]
     trainer = Trainer.resume(run_b, progress=False)
     assert trainer.episode == 10 and len(read_rows(run_b)) == 10  # truncated to the checkpoint
-    trainer.train(plot=False, video=False)
+    trainer.train()
     assert without_wall_time(read_rows(run_b)) == without_wall_time(read_rows(run_a))
     a = ckpt.load(ckpt.latest_checkpoint(run_a))
     b = ckpt.load(ckpt.latest_checkpoint(run_b))
@@ -284,8 +284,7 @@ def test_same_seed_same_run_and_resume_after_stop_is_exact(full_run, tmp_path):
 def test_different_seed_differs(full_run, tmp_path):
     run_a, _ = full_run
     run_c = tmp_path / "seed1"
-    Trainer(TINY.replace(seed=1, episodes=10), run_c, progress=False).train(
-        plot=False, video=False)
+    Trainer(TINY.replace(seed=1, episodes=10), run_c, progress=False).train()
     a, c = read_rows(run_a)[:10], read_rows(run_c)
     assert [r["train_return"] for r in a] != [r["train_return"] for r in c]
 
@@ -301,7 +300,7 @@ def test_resume_after_sigkill_matches_uninterrupted(tmp_path):
     cfg = TINY.replace(algo="cen-ddrqn", episodes=40, batch_size=8, trace_len=8,
                        hysteresis_start=1.0, hysteresis_end=1.0, checkpoint_every=5)
     run_a = tmp_path / "a"
-    Trainer(cfg, run_a, progress=False).train(plot=False, video=False)
+    Trainer(cfg, run_a, progress=False).train()
     run_k = tmp_path / "killed"
     cfg_path = tmp_path / "cfg.yaml"
     cfg.replace(episodes=100000).to_yaml(cfg_path)
@@ -321,7 +320,7 @@ def test_resume_after_sigkill_matches_uninterrupted(tmp_path):
     assert 5 <= killed_at < 40
     trainer = Trainer.resume(run_k, episodes=40, progress=False)
     assert trainer.episode == killed_at
-    trainer.train(plot=False, video=False)
+    trainer.train()
     assert without_wall_time(read_rows(run_k)) == without_wall_time(read_rows(run_a))
     assert_same_state(ckpt.load(ckpt.latest_checkpoint(run_a))["learner"],
                       ckpt.load(ckpt.latest_checkpoint(run_k))["learner"])
@@ -331,7 +330,7 @@ def test_primitive_algo_trains_on_primitive_actions(tmp_path):
     cfg = TINY.replace(algo="dec-hdrqn", episodes=5, eval_every=5, checkpoint_every=0)
     trainer = Trainer(cfg, tmp_path / "prim", progress=False, tensorboard=False)
     assert trainer.env.action_kind == "primitive" and trainer.env.n_actions == [4, 4]
-    trainer.train(plot=False, video=False)
+    trainer.train()
     assert len(read_rows(tmp_path / "prim")) == 5
     assert [e for e, _ in ckpt.list_checkpoints(tmp_path / "prim")] == [5]
 
@@ -355,7 +354,7 @@ def test_every_domain_trains(env, grid, algo, tmp_path):
     learner = trainer.learner
     online = learner.nets if algo.startswith("dec") else learner.net
     initial = {k: v.clone() for k, v in online.state_dict().items()}
-    result = trainer.train(plot=False, video=False)
+    result = trainer.train()
     rows = read_rows(tmp_path / "r")
     assert len(rows) == 3 and rows[-1]["eval_return"] != ""
     assert result.ticks == sum(int(r["episode_ticks"]) for r in rows)
@@ -391,8 +390,7 @@ def test_init_from_starts_from_the_source_weights_on_another_backend(tmp_path, a
     """Abstract-trained weights continue in physics: the new run's networks start equal
     to the source's newest checkpoint; optimiser, replay and counters start fresh."""
     src_cfg = TINY.replace(algo=algo, episodes=10, checkpoint_every=10)
-    Trainer(src_cfg, tmp_path / "src", progress=False, tensorboard=False).train(
-        plot=False, video=False)
+    Trainer(src_cfg, tmp_path / "src", progress=False, tensorboard=False).train()
     src = ckpt.load(ckpt.latest_checkpoint(tmp_path / "src"))["learner"]
     cfg = src_cfg.replace(backend="mujoco", init_from=str(tmp_path / "src"))
     trainer = Trainer(cfg, tmp_path / "dst", progress=False, tensorboard=False)
@@ -412,7 +410,7 @@ def test_init_from_starts_from_the_source_weights_on_another_backend(tmp_path, a
 
 def test_init_from_bad_sources_name_the_field(tmp_path):
     Trainer(TINY.replace(episodes=10), tmp_path / "src", progress=False,
-            tensorboard=False).train(plot=False, video=False)
+            tensorboard=False).train()
     with pytest.raises(ValueError, match="init_from=.*does not exist"):
         Trainer(TINY.replace(init_from=str(tmp_path / "nope")), tmp_path / "a",
                 progress=False, tensorboard=False)

@@ -15,7 +15,7 @@ def test_report_from_a_saved_abstract_run(tmp_path):
         episodes=10, eval_every=5, checkpoint_every=10, batch_size=2, replay_capacity=3000,
         mlp_sizes=(8,), rnn_hidden=8, head_size=8)
     run = tmp_path / "abstract_cen-ddrqn_s0"
-    Trainer(cfg, run, progress=False, tensorboard=False).train(plot=False, video=False)
+    Trainer(cfg, run, progress=False, tensorboard=False).train()
     out = tmp_path / "wh.json"
     rep = wl.main(["--runs-dir", str(tmp_path), "--from-runs", "--runs", "abstract_cen-ddrqn",
                    "--eval-episodes", "1", "--json", str(out)])

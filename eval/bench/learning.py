@@ -34,7 +34,7 @@ Sections of the JSON report:
   ``init_from``; ``PATTERN`` may hold ``{algo}`` and ``{seed}``, e.g. abstract-trained
   runs continued in physics).
 
-:func:`run_until` (a minimal training loop with early stopping) is also what
+:func:`run_until` (the trainer's loop, stopped at the target) is also what
 ``tests/test_learners.py`` uses to check that the learners really learn Box Pushing 4x4.
 """
 
@@ -42,21 +42,30 @@ from __future__ import annotations
 
 import argparse
 import copy
+import csv
 import json
 import platform
+import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
+from torch.nn.utils.rnn import pack_sequence, pad_packed_sequence
 
 import macmujoco
-from learners.base import EnvSpec, Learner, make_learner
+from eval.optimal import optimal_for_config
+from eval.plot import run_curve
+from learners.base import EnvSpec, Learner
 from learners.cen_ddrqn import conditional_argmax, joint_table
 from learners.config import Config
-from learners.rollout import EVAL_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
-from learners.train import exploration, init_weights
+from learners.registry import make_learner
+from learners.rollout import TRAIN_STREAM, derive_seed
+from learners.train import METRIC_COLUMNS, Trainer
 
 #: the paper's code on this machine, one core (issue 5): ms per update.
 REFERENCE_MS = {"cen": 270.0, "dec": 18.0}
@@ -103,14 +112,15 @@ def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
 def run_until(cfg: Config, *, target: float, max_episodes: int | None = None,
               max_seconds: float = float("inf"), optimal: float | None = None,
               hold_episodes: int = 0) -> dict[str, Any]:
-    """Train ``cfg`` (the schedule of :mod:`learners.train`) until a greedy evaluation
-    (every ``cfg.eval_every`` episodes, ``cfg.eval_episodes`` episodes) reaches
-    ``target * optimal`` (``optimal``: the scripted optimal discounted return, computed
-    when None), or ``max_episodes`` (default ``cfg.episodes``) / ``max_seconds`` pass.
+    """Train ``cfg`` (the training loop of :class:`learners.train.Trainer`, in a
+    throw-away run directory) until a greedy evaluation (every ``cfg.eval_every``
+    episodes, ``cfg.eval_episodes`` episodes) reaches ``target * optimal`` (``optimal``:
+    the scripted optimal discounted return, computed when None), or ``max_episodes``
+    (default ``cfg.episodes``) / ``max_seconds`` of training pass.
 
-    Returns ``reached``, ``episodes`` (trained when it was reached or stopped),
-    ``seconds`` (wall clock, evaluation included), ``ticks``, ``updates``,
-    ``best_eval``, ``last_eval`` and ``optimal``, all at that point.
+    Returns :func:`figures`: ``reached``, ``episodes`` (trained when it was reached or
+    stopped), ``seconds`` (the trainer's wall clock, evaluation included), ``ticks``,
+    ``updates``, ``best_eval``, ``last_eval`` and ``optimal``, all at that point.
 
     ``hold_episodes`` > 0: once reached, training goes on for that many more episodes
     (outside ``max_episodes`` / ``max_seconds``) to see whether the greedy return stays
@@ -121,68 +131,30 @@ def run_until(cfg: Config, *, target: float, max_episodes: int | None = None,
     if hold_episodes < 0:
         raise ValueError(f"hold_episodes must be >= 0, got {hold_episodes}")
     if optimal is None:
-        from eval.optimal import optimal_for_config
-
         optimal = optimal_for_config(cfg)
     if optimal is None:
         raise ValueError(f"{cfg.env} has no scripted optimal policy to compare with")
-    env = macmujoco.make(cfg.env, **cfg.env_kwargs())
-    eval_env = macmujoco.make(cfg.env, **cfg.env_kwargs())
-    learner = make_learner(cfg, EnvSpec.from_env(env))
-    if cfg.init_from is not None:
-        init_weights(learner, cfg)
-    agent0 = env.possible_agents[0]
     max_episodes = cfg.episodes if max_episodes is None else max_episodes
-    ticks = updates = 0
-    best = last = -float("inf")
-    t0 = time.perf_counter()
-    episode = 0
-    reached = False
-    result: dict[str, Any] = {}
-    after: list[float] = []          # evaluations after the target was first reached
-    while reached and episode < result["episodes"] + hold_episodes or (
-            not reached and episode < max_episodes and time.perf_counter() - t0 < max_seconds):
-        eps, hyst = exploration(cfg, episode)
-        obs, infos = env.reset(seed=derive_seed(cfg.seed, TRAIN_STREAM, episode))
-        learner.reset_episode()
-        done = False
-        while not done:
-            actions = learner.act(obs, infos, eps)
-            next_obs, rew, terms, truncs, next_infos = env.step(actions)
-            ran = {a: next_infos[a]["cur_mac"] for a in env.possible_agents}
-            term, trunc = bool(terms[agent0]), bool(truncs[agent0])
-            learner.record(obs, ran, rew[agent0], next_obs, term, trunc, next_infos)
-            ticks += 1
-            if ticks % cfg.train_every == 0 and learner.train_step(hyst) is not None:
-                updates += 1
-            if ticks % cfg.target_update_every == 0:
-                learner.sync_target()
-            obs, infos, done = next_obs, next_infos, term or trunc
-        learner.end_episode()
-        episode += 1
-        if episode % cfg.eval_every == 0:
-            last = float(np.mean([
-                greedy_episode(learner, eval_env, cfg.gamma,
-                               derive_seed(cfg.seed, EVAL_STREAM, episode, k)).discounted
-                for k in range(cfg.eval_episodes)]))
-            best = max(best, last)
-            if reached:
-                after.append(last)
-            elif last >= target * optimal:
-                reached = True
-                result = _snapshot(True, episode, t0, ticks, updates, best, last, optimal)
-                if hold_episodes == 0:
-                    break
-    if not reached:
-        return _snapshot(False, episode, t0, ticks, updates, best, last, optimal)
-    if hold_episodes:
-        result["hold"] = {
-            "episodes": episode, "seconds": time.perf_counter() - t0,
-            "final_eval": after[-1] if after else result["last_eval"],
-            "min_eval": min(after) if after else result["last_eval"],
-            "held": float(np.mean([v >= target * optimal for v in after])) if after else 1.0,
-            "evaluations": len(after)}
-    return result
+    eval_col = METRIC_COLUMNS.index("eval_return")
+    reached_at: list[int] = []
+
+    def until(trainer: Trainer) -> bool:
+        if reached_at:
+            return trainer.episode >= reached_at[0] + hold_episodes
+        value = trainer.rows[-1][eval_col]
+        if value is not None and value >= target * optimal:
+            reached_at.append(trainer.episode)
+            return hold_episodes == 0
+        return trainer.episode >= max_episodes or trainer.wall_time >= max_seconds
+
+    # checkpoint_every and episodes do not change the trajectory (RESUMABLE_CHANGES);
+    # `until` always stops the run, so it writes no checkpoint at all
+    run_cfg = cfg.replace(episodes=max_episodes + hold_episodes, checkpoint_every=0)
+    with tempfile.TemporaryDirectory(prefix="run_until_") as run_dir:
+        trainer = Trainer(run_cfg, run_dir, progress=False, tensorboard=False)
+        trainer.train(until=until)
+    rows = [dict(zip(METRIC_COLUMNS, r)) for r in trainer.rows]
+    return figures(rows, target=target, optimal=optimal, hold=hold_episodes > 0)
 
 
 def train_figure(cfg: Config, run_dir: str | Path, *, target: float,
@@ -192,53 +164,48 @@ def train_figure(cfg: Config, run_dir: str | Path, *, target: float,
     ``macmujoco plot`` draws it) and read :func:`run_until`'s figures from its metrics:
     the first evaluation at or above ``target * optimal`` (``episodes``, ``seconds`` of
     wall clock since the start, ...) and ``hold``, the evaluations after it."""
-    from learners.train import Trainer
-
     trainer = Trainer(cfg, run_dir, progress=False, tensorboard=False, overwrite=True)
-    trainer.train(plot=True, video=False)
+    trainer.train(outputs={"curve": run_curve})
     return run_figure(run_dir, target=target, optimal=optimal)
 
 
 def run_figure(run_dir: str | Path, *, target: float, optimal: float) -> dict[str, Any]:
     """:func:`train_figure`'s figures from the ``metrics.csv`` of a run directory (also a
     resumed one, whose ``wall_time`` goes on from its checkpoint)."""
-    import csv
-
-    from learners.train import METRIC_COLUMNS
-
     with open(Path(run_dir) / "metrics.csv", newline="") as f:
-        rows = [[r[c] for c in METRIC_COLUMNS] for r in csv.DictReader(f)]
+        rows = [{c: None if r[c] in (None, "") else float(r[c]) for c in METRIC_COLUMNS}
+                for r in csv.DictReader(f)]
     if not rows:
         raise ValueError(f"{run_dir}: metrics.csv holds no episodes")
-    col = {c: i for i, c in enumerate(METRIC_COLUMNS)}
-    evals = [r for r in rows if r[col["eval_return"]] not in (None, "")]
-    first = next((k for k, r in enumerate(evals)
-                  if float(r[col["eval_return"]]) >= target * optimal), None)
+    return {**figures(rows, target=target, optimal=optimal, hold=True), "run_dir": str(run_dir)}
+
+
+def figures(rows: list[dict[str, Any]], *, target: float, optimal: float,
+            hold: bool) -> dict[str, Any]:
+    """The learning figures of a run's metrics rows (dicts of :data:`METRIC_COLUMNS`):
+    at the first evaluation at or above ``target * optimal`` (or, never reached, at the
+    last episode trained) ``reached``, ``episodes``, ``seconds``, ``ticks``, ``updates``,
+    ``best_eval`` and ``last_eval`` (over the evaluations up to there) and ``optimal``;
+    with ``hold``, once reached, ``hold``: the evaluations after it (see :func:`run_until`)."""
+    evals = [r for r in rows if r["eval_return"] is not None]
+    first = next((k for k, r in enumerate(evals) if r["eval_return"] >= target * optimal), None)
     upto = evals if first is None else evals[:first + 1]
-    row = upto[-1] if upto else rows[-1]
-    vals = [float(r[col["eval_return"]]) for r in upto]
-    out = {"reached": first is not None, "episodes": int(float(row[col["episode"]])),
-           "seconds": float(row[col["wall_time"]]), "ticks": int(float(row[col["ticks"]])),
-           "updates": int(float(row[col["updates"]])), "best_eval": max(vals, default=-float("inf")),
-           "last_eval": vals[-1] if vals else -float("inf"), "optimal": optimal,
-           "run_dir": str(run_dir)}
-    if first is not None:
-        after = [float(r[col["eval_return"]]) for r in evals[first + 1:]]
-        last = rows[-1]
+    row = rows[-1] if first is None else upto[-1]
+    vals = [float(r["eval_return"]) for r in upto]
+    out: dict[str, Any] = {
+        "reached": first is not None, "episodes": int(row["episode"]),
+        "seconds": float(row["wall_time"]), "ticks": int(row["ticks"]),
+        "updates": int(row["updates"]), "best_eval": max(vals, default=-float("inf")),
+        "last_eval": vals[-1] if vals else -float("inf"), "optimal": optimal}
+    if hold and first is not None:
+        after = [float(r["eval_return"]) for r in evals[first + 1:]]
         out["hold"] = {
-            "episodes": int(float(last[col["episode"]])), "seconds": float(last[col["wall_time"]]),
+            "episodes": int(rows[-1]["episode"]), "seconds": float(rows[-1]["wall_time"]),
             "final_eval": after[-1] if after else out["last_eval"],
             "min_eval": min(after) if after else out["last_eval"],
             "held": float(np.mean([v >= target * optimal for v in after])) if after else 1.0,
             "evaluations": len(after)}
     return out
-
-
-def _snapshot(reached: bool, episode: int, t0: float, ticks: int, updates: int,
-              best: float, last: float, optimal: float) -> dict[str, Any]:
-    return {"reached": reached, "episodes": episode, "seconds": time.perf_counter() - t0,
-            "ticks": ticks, "updates": updates, "best_eval": best, "last_eval": last,
-            "optimal": optimal}
 
 
 # --------------------------------------------------------------------- speed
@@ -305,8 +272,6 @@ class ReferenceStyleLoop:
 
     def __init__(self, learner: Learner, batch: int, trace: int, joint: bool,
                  seed: int = 0) -> None:
-        from torch import nn
-
         self.batch, self.trace, self.rng = batch, trace, np.random.default_rng(seed)
         rp = learner.replay
         eps = rp._episodes()
@@ -341,8 +306,6 @@ class ReferenceStyleLoop:
             self.episodes.append(per_ep)
 
     def _run(self, net: Any, seqs: list[torch.Tensor]) -> torch.Tensor:
-        from torch.nn.utils.rnn import pack_sequence, pad_packed_sequence
-
         packed = pack_sequence([net["enc"](x) for x in seqs], enforce_sorted=False)
         out, _ = net["rnn"](packed)
         z, lens = pad_packed_sequence(out, batch_first=True)
@@ -537,11 +500,6 @@ def _learning_run(cfg: Config, target: float, episodes: int, max_seconds: float,
 
 
 def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-
-    from eval.optimal import optimal_for_config
-
     out: dict[str, Any] = {"backend": args.backend, "grid": args.grid, "target": args.target,
                            "episodes": args.episodes, "max_seconds": args.max_seconds,
                            "hold": args.hold,

@@ -1,6 +1,19 @@
-"""``macmujoco plot``: see :mod:`learners.cli` (torch is imported only when it runs)."""
+"""``macmujoco plot``: learning curves of runs in the paper's format (:func:`eval.plot.plot_runs`)."""
 
+from __future__ import annotations
+
+import argparse
+
+from eval.plot import plot_runs
 from learners.cli import add_plot_parser as add_parser
-from learners.cli import run_plot as run
 
 __all__ = ["add_parser", "run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.smooth < 1:
+        raise ValueError(f"--smooth {args.smooth} must be >= 1")
+    out = plot_runs(args.runs, args.out, window=args.smooth, title=args.title,
+                    optimal=not args.no_optimal)
+    print(f"curves: {out}")
+    return 0

@@ -80,10 +80,12 @@ def default_policy(names: list[str]) -> str:
     return scripted[0] if scripted else "random"
 
 
-def reference_policy(env_id: str) -> str:
-    """Name of the scripted reference policy of ``env_id``: ``optimal`` where registered
-    (Box Pushing, Capture Target), else ``scripted`` (the Warehouse)."""
-    return default_policy(policy_names(env_id))
+def reference_policy(env_id: str) -> str | None:
+    """Name of the scripted reference policy of ``env_id`` (the optimum of the learning
+    curves): ``optimal`` where registered (Box Pushing, Capture Target), else
+    ``scripted`` (the Warehouse), else the first scripted one; None if it has none."""
+    name = default_policy(policy_names(env_id))
+    return None if name == "random" else name
 
 
 def make_policy(name: str, env: Any, env_id: str | None = None) -> Policy:

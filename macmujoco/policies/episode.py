@@ -1,6 +1,11 @@
-"""One episode of a policy through the PettingZoo API, and its discounted return.
+"""One episode of a policy through the PettingZoo API: the loop every rollout runs.
 
-Torch-free: used by ``macmujoco rollout``, ``eval.bench.optimal`` and the tests.
+A policy is anything with ``reset(seed=...)`` and ``act(obs, infos) -> actions``: the
+scripted policies of :mod:`macmujoco.policies`, a learner acting greedily
+(:class:`learners.rollout.GreedyPolicy`). :func:`run_episode` runs one episode of it
+for ``macmujoco rollout``, videos (:mod:`macmujoco.render.recording`), the greedy
+evaluations of training and ``macmujoco eval``, the scripted optimum and the
+benchmarks; :func:`discounted_return` is the paper's measure of it. Torch-free.
 """
 
 from __future__ import annotations
@@ -8,6 +13,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
+
+
+def discounted_return(rewards: list[float] | np.ndarray, gamma: float) -> float:
+    """``sum_t gamma^t r_t`` over the decision ticks t = 0, 1, ... (the paper's evaluation)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    return float(np.sum(r * gamma ** np.arange(len(r), dtype=np.float64)))
 
 
 @dataclass
@@ -26,14 +39,9 @@ class EpisodeResult:
         """Decision ticks run so far."""
         return len(self.rewards)
 
-
-def discounted_return(rewards: list[float], gamma: float) -> float:
-    """``sum_t gamma^t r_t`` over the decision ticks t = 0, 1, ..."""
-    total, g = 0.0, 1.0
-    for r in rewards:
-        total += g * r
-        g *= gamma
-    return total
+    def discounted(self, gamma: float) -> float:
+        """:func:`discounted_return` of the rewards so far."""
+        return discounted_return(self.rewards, gamma)
 
 
 def run_episode(env: Any, policy: Any, seed: int, *,
