@@ -265,6 +265,7 @@ def test_parse_values():
     assert parse_value("0.5") == 0.5 and parse_value("1e-3") == 0.001
     assert parse_value("True") is True and parse_value("false") is False
     assert parse_value("none") is None and parse_value("abc") == "abc"
+    assert parse_value("[160,120]") == [160, 120] and parse_value("{a: 1}") == {"a": 1}
     assert parse_env_options(["a=1", "b=x=y"]) == {"a": 1, "b": "x=y"}
     with pytest.raises(ValueError, match="key=value"):
         parse_env_options(["=3"])

@@ -17,8 +17,9 @@ import yaml
 
 from learners import checkpoint as ckpt
 from learners.config import Config
-from learners.rollout import derive_seed, discounted_return
+from learners.rollout import derive_seed
 from learners.train import METRIC_COLUMNS, Trainer, exploration, schedule
+from macmujoco.policies import discounted_return
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -8,6 +8,7 @@ command line are in degrees; positions in metres.
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 import re
 from typing import Any
@@ -91,9 +92,7 @@ def _list() -> int:
 def run(args: argparse.Namespace) -> int:
     if args.controller_command == "list":
         return _list()
-    import inspect
-
-    from macmujoco.controllers import controller_class
+    from macmujoco.controllers import controller_class  # physics: only when it runs
     from macmujoco.sim.geometry import wrap_angle
     from macmujoco.sim.scenes import make_scene
 

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 from typing import Any
 
+import yaml
 
-def parse_value(text: str) -> int | float | bool | str | None:
-    """``"3"`` -> 3, ``"0.5"`` -> 0.5, ``"true"``/``"false"`` -> bool, ``"none"`` -> None,
-    anything else stays a string."""
+
+def parse_value(text: str) -> Any:
+    """``"3"`` -> 3, ``"0.5"`` / ``"1e-3"`` -> float, ``"true"``/``"false"`` -> bool,
+    ``"none"`` -> None, ``"[160, 120]"`` / ``"{a: 1}"`` -> list / dict (YAML flow), anything
+    else stays a string."""
     low = text.strip().lower()
     if low in ("true", "false"):
         return low == "true"
@@ -18,6 +21,11 @@ def parse_value(text: str) -> int | float | bool | str | None:
             return cast(text)
         except ValueError:
             pass
+    if text.strip()[:1] in ("[", "{"):
+        try:
+            return yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ValueError(f"{text!r} is not a valid list or mapping") from None
     return text
 
 
