@@ -1,14 +1,16 @@
-"""Seeds of the run's episodes, and a learner seen as a policy (greedy rollouts).
+"""Seeds of the run's episodes, and a learner seen as a policy: greedy, or exploring.
 
 Every episode is reset from a seed derived from the run seed and the episode's position
 (:func:`derive_seed`), so an episode does not depend on how many episodes ran before it
 in this process: that is what makes a resumed run replay the uninterrupted one exactly.
 A greedy episode is the one episode loop of :func:`macmujoco.policies.run_episode`
-run with :class:`GreedyPolicy`.
+run with :class:`GreedyPolicy`; a training episode (:func:`recorded_episode`) the same
+loop with :class:`ExploringPolicy`, every tick recorded into the learner's replay.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -57,3 +59,39 @@ class GreedyPolicy:
 def greedy_episode(learner: Any, env: Any, seed: int) -> EpisodeResult:
     """One greedy episode of ``learner`` in ``env`` from ``env.reset(seed=seed)``."""
     return run_episode(env, GreedyPolicy(learner), seed)
+
+
+class ExploringPolicy:
+    """A learner as a policy acting epsilon-greedily from its training random stream."""
+
+    def __init__(self, learner: Any, epsilon: float) -> None:
+        self.learner, self.epsilon = learner, epsilon
+
+    def reset(self, seed: int | None = None) -> None:
+        self.learner.reset_episode()
+
+    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict]) -> dict[str, int]:
+        return self.learner.act(obs, infos, self.epsilon)
+
+
+def recorded_episode(learner: Any, env: Any, seed: int, epsilon: float, *,
+                     on_tick: Callable[[float], None] | None = None) -> EpisodeResult:
+    """One ``epsilon``-greedy episode of ``learner`` in ``env`` whose every tick is
+    recorded into its replay (the macro-actions that ran, the team reward, the first
+    agent's termination and truncation), each followed by ``on_tick(reward)`` (the
+    trainer's updates); then ``learner.end_episode()``."""
+    agents = env.possible_agents
+    agent0 = agents[0]
+
+    def record(obs: dict, _actions: dict, rew: dict, next_obs: dict, terms: dict,
+               truncs: dict, next_infos: dict) -> None:
+        r = float(rew[agent0])
+        ran = {a: next_infos[a]["cur_mac"] for a in agents}
+        learner.record(obs, ran, r, next_obs, bool(terms[agent0]), bool(truncs[agent0]),
+                       next_infos)
+        if on_tick is not None:
+            on_tick(r)
+
+    result = run_episode(env, ExploringPolicy(learner, epsilon), seed, on_transition=record)
+    learner.end_episode()
+    return result

@@ -59,7 +59,13 @@ from learners import checkpoint as ckpt
 from learners.base import EnvSpec
 from learners.config import Config
 from learners.registry import make_learner
-from learners.rollout import EVAL_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
+from learners.rollout import (
+    EVAL_STREAM,
+    TRAIN_STREAM,
+    derive_seed,
+    greedy_episode,
+    recorded_episode,
+)
 from macmujoco.registry import portable_options
 
 METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_return",
@@ -290,25 +296,15 @@ class Trainer:
 
     # -------------------------------------------------------------- episodes
     def _train_episode(self, e: int, eps: float, hyst: float) -> tuple[float, int, float | None]:
-        cfg, env, learner = self.cfg, self.env, self.learner
-        obs, infos = env.reset(seed=derive_seed(cfg.seed, TRAIN_STREAM, e))
-        learner.reset_episode()
-        agents = env.possible_agents
-        agent0 = agents[0]
-        gamma, disc, ret = cfg.gamma, 1.0, 0.0
+        cfg, learner = self.cfg, self.learner
         losses: list[float] = []
-        n = 0
-        done = False
-        while not done:
-            actions = learner.act(obs, infos, eps)
-            next_obs, rew, terms, truncs, next_infos = env.step(actions)
-            r = float(rew[agent0])
-            term, trunc = bool(terms[agent0]), bool(truncs[agent0])
-            ran = {a: next_infos[a]["cur_mac"] for a in agents}
-            learner.record(obs, ran, r, next_obs, term, trunc, next_infos)
-            ret += disc * r
-            disc *= gamma
-            n += 1
+        # the training episode's own discounted return, summed tick by tick as it runs
+        # (``train_return``; the evaluations use :func:`discounted_return`)
+        ret = {"sum": 0.0, "disc": 1.0}
+
+        def train_tick(r: float) -> None:
+            ret["sum"] += ret["disc"] * r
+            ret["disc"] *= cfg.gamma
             self.ticks += 1
             if self.ticks % cfg.train_every == 0:
                 out = learner.train_step(hyst)
@@ -317,11 +313,11 @@ class Trainer:
                     losses.append(float(out["loss"]))
             if self.ticks % cfg.target_update_every == 0:
                 learner.sync_target()
-            obs, infos = next_obs, next_infos
-            done = term or trunc
-        learner.end_episode()
+
+        result = recorded_episode(learner, self.env, derive_seed(cfg.seed, TRAIN_STREAM, e),
+                                  eps, on_tick=train_tick)
         loss = float(np.mean(losses)) if losses else None
-        return ret, n, loss
+        return ret["sum"], result.ticks, loss
 
     def evaluate(self, e: int) -> float:
         """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e)."""

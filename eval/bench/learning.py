@@ -64,7 +64,7 @@ from learners.base import EnvSpec, Learner
 from learners.cen_ddrqn import conditional_argmax, joint_table
 from learners.config import Config
 from learners.registry import make_learner
-from learners.rollout import TRAIN_STREAM, derive_seed
+from learners.rollout import TRAIN_STREAM, derive_seed, recorded_episode
 from learners.train import METRIC_COLUMNS, Trainer
 
 #: the paper's code on this machine, one core (issue 5): ms per update.
@@ -213,17 +213,8 @@ def filled_learner(cfg: Config, episodes: int) -> Learner:
     """A learner for ``cfg`` whose replay holds ``episodes`` random-policy episodes."""
     env = macmujoco.make(cfg.env, **cfg.env_kwargs())
     learner = make_learner(cfg, EnvSpec.from_env(env))
-    agent0 = env.possible_agents[0]
     for e in range(episodes):
-        obs, infos = env.reset(seed=derive_seed(cfg.seed, TRAIN_STREAM, e))
-        learner.reset_episode()
-        done = False
-        while not done:
-            nxt, rew, terms, truncs, ninfos = env.step(learner.act(obs, infos, 1.0))
-            ran = {a: ninfos[a]["cur_mac"] for a in env.possible_agents}
-            learner.record(obs, ran, rew[agent0], nxt, terms[agent0], truncs[agent0], ninfos)
-            obs, infos, done = nxt, ninfos, terms[agent0] or truncs[agent0]
-        learner.end_episode()
+        recorded_episode(learner, env, derive_seed(cfg.seed, TRAIN_STREAM, e), 1.0)
     return learner
 
 

@@ -2,10 +2,12 @@
 
 A policy is anything with ``reset(seed=...)`` and ``act(obs, infos) -> actions``: the
 scripted policies of :mod:`macmujoco.policies`, a learner acting greedily
-(:class:`learners.rollout.GreedyPolicy`). :func:`run_episode` runs one episode of it
-for ``macmujoco rollout``, videos (:mod:`macmujoco.render.recording`), the greedy
-evaluations of training and ``macmujoco eval``, the scripted optimum and the
-benchmarks; :func:`discounted_return` is the paper's measure of it. Torch-free.
+(:class:`learners.rollout.GreedyPolicy`), or exploring while its ticks are recorded for
+training (:func:`learners.rollout.recorded_episode`). :func:`run_episode` runs one
+episode of it for ``macmujoco rollout``, videos (:mod:`macmujoco.render.recording`),
+training, the greedy evaluations of training and ``macmujoco eval``, the scripted
+optimum and the benchmarks; :func:`discounted_return` is the paper's measure of it.
+Torch-free.
 """
 
 from __future__ import annotations
@@ -44,16 +46,24 @@ class EpisodeResult:
         return discounted_return(self.rewards, gamma)
 
 
+#: ``(obs, actions, rewards, next_obs, terminations, truncations, next_infos)`` of one
+#: ``env.step`` (the env's per-agent dicts)
+Transition = Callable[[dict, dict, dict, dict, dict, dict, dict], None]
+
+
 def run_episode(env: Any, policy: Any, seed: int, *,
                 on_step: Callable[[EpisodeResult, dict], None] | None = None,
-                on_act: Callable[[dict, dict], None] | None = None) -> EpisodeResult:
+                on_act: Callable[[dict, dict], None] | None = None,
+                on_transition: Transition | None = None) -> EpisodeResult:
     """Run one episode of ``policy`` from ``env.reset(seed=seed)`` (and
     ``policy.reset(seed=seed)``) until any agent terminates or is truncated.
 
     ``on_step(result, infos)`` is called after the reset (``result.ticks == 0``) and after
     every ``env.step`` with the result so far and the new ``infos``; ``on_act(actions,
     infos)`` is called before every ``env.step`` with the chosen actions and the
-    ``infos`` they were chosen from.
+    ``infos`` they were chosen from; ``on_transition(obs, actions, rewards, next_obs,
+    terminations, truncations, next_infos)`` right after every ``env.step`` (before
+    ``on_step``) with what it was given and returned.
     """
     obs, infos = env.reset(seed=seed)
     policy.reset(seed=seed)
@@ -65,7 +75,10 @@ def run_episode(env: Any, policy: Any, seed: int, *,
         actions = policy.act(obs, infos)
         if on_act is not None:
             on_act(actions, infos)
-        obs, rew, term, trunc, infos = env.step(actions)
+        next_obs, rew, term, trunc, infos = env.step(actions)
+        if on_transition is not None:
+            on_transition(obs, actions, rew, next_obs, term, trunc, infos)
+        obs = next_obs
         r = float(rew[agent])
         result.rewards.append(r)
         result.episode_return += r
