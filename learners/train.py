@@ -72,7 +72,9 @@ METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_ret
                   "epsilon", "hysteresis", "loss", "updates", "wall_time")
 #: config fields that may differ when resuming (they do not change the trajectory).
 RESUMABLE_CHANGES = ("episodes", "checkpoint_every", "video_backend")
-#: files and folders of a run directory that a fresh run with ``overwrite`` removes.
+#: files of a run directory that a fresh run with ``overwrite`` removes (with the
+#: checkpoints and tb/): its own, and those of the end-of-run outputs ``macmujoco train``
+#: hands it.
 RUN_OUTPUTS = ("metrics.csv", "config.yaml", "curve.png", "final.mp4", "optimal.json")
 
 
@@ -413,9 +415,3 @@ class Trainer:
             writer.add_scalar("train/loss", r["loss"], step)
         if r["eval_return"] is not None:
             writer.add_scalar("eval/return", r["eval_return"], step)
-
-
-def train(cfg: Config, run_dir: str | Path, *, outputs: Mapping[str, Output] | None = None,
-          **kwargs: Any) -> TrainResult:
-    """Train ``cfg`` into ``run_dir`` (see :class:`Trainer`); returns the summary."""
-    return Trainer(cfg, run_dir, **kwargs).train(outputs=outputs)
