@@ -14,16 +14,16 @@ from typing import Any
 #: env id -> backend -> "module:Class" (None: not available yet).
 ENVS: dict[str, dict[str, str | None]] = {
     "BoxPushing-v0": {
-        "mujoco": "macmujoco.envs.box_pushing:BoxPushingEnv",
-        "abstract": "macmujoco.abstract.box_pushing:AbstractBoxPushingEnv",
+        "mujoco": "macmujoco.domains.box_pushing.mujoco_env:BoxPushingEnv",
+        "abstract": "macmujoco.domains.box_pushing.abstract:AbstractBoxPushingEnv",
     },
     "CaptureTarget-v0": {
-        "mujoco": "macmujoco.envs.capture_target:CaptureTargetEnv",
-        "abstract": "macmujoco.abstract.capture_target:AbstractCaptureTargetEnv",
+        "mujoco": "macmujoco.domains.capture_target.mujoco_env:CaptureTargetEnv",
+        "abstract": "macmujoco.domains.capture_target.abstract:AbstractCaptureTargetEnv",
     },
     "WarehouseToolDelivery-v0": {
-        "mujoco": "macmujoco.envs.warehouse:WarehouseEnv",
-        "abstract": "macmujoco.abstract.warehouse:AbstractWarehouseEnv",
+        "mujoco": "macmujoco.domains.warehouse.mujoco_env:WarehouseEnv",
+        "abstract": "macmujoco.domains.warehouse.abstract:AbstractWarehouseEnv",
     },
 }
 

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import macmujoco
-from macmujoco.abstract.box_pushing import (
+from macmujoco.abstract.canvas import BIG_BOX, GOAL, ROBOT_COLORS, SMALL_BOX
+from macmujoco.domains.box_pushing.abstract import (
     BIG,
     BOUNDARY,
     EAST,
@@ -30,9 +31,8 @@ from macmujoco.abstract.box_pushing import (
     layout,
     observation_of,
 )
-from macmujoco.abstract.canvas import BIG_BOX, GOAL, ROBOT_COLORS, SMALL_BOX
+from macmujoco.domains.box_pushing.policies import macro_plan, plan_ticks
 from macmujoco.policies import discounted_return, make_policy, run_episode
-from macmujoco.policies.box_pushing import macro_plan, plan_ticks
 
 M2S0, M2S1, M2B0, M2B1, PUSH, LEFT, RIGHT, STAY = range(8)
 P_FWD, P_LEFT, P_RIGHT, P_STAY = range(4)

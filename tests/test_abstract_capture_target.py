@@ -16,7 +16,7 @@ from bitwise import bitwise_equal
 
 import macmujoco
 from macmujoco.abstract.canvas import RED, ROBOT_COLORS
-from macmujoco.abstract.capture_target import (
+from macmujoco.domains.capture_target.abstract import (
     DOWN,
     LEFT,
     RIGHT,

@@ -15,7 +15,7 @@ import pytest
 
 import macmujoco
 from macmujoco.abstract.canvas import ROBOT_COLORS
-from macmujoco.abstract.warehouse import (
+from macmujoco.domains.warehouse.abstract import (
     AT_TABLE,
     AT_TR,
     AT_WS,

@@ -12,10 +12,10 @@ import pytest
 import macmujoco  # noqa: F401
 from macmujoco.controllers import controller_class
 from macmujoco.controllers.arm import Grasp, PassToBasket, PickPlace, Place, ReachPose
-from macmujoco.controllers.kinematics import JointTrajectory, PathTrajectory, TimeScaling
+from macmujoco.domains.warehouse.tool_table import TOOLS, table_scene
 from macmujoco.sim.fetch import reset_with_fetch, top_down_quat
+from macmujoco.sim.kinematics import JointTrajectory, PathTrajectory, TimeScaling
 from macmujoco.sim.scenes import make_scene
-from macmujoco.sim.tool_table import TOOLS, table_scene
 from macmujoco.status import Status
 
 
@@ -254,8 +254,8 @@ def test_cli_scene_and_registry(tmp_path):
 
 
 def test_rotated_station_and_physics_queries():
+    from macmujoco.domains.warehouse.tool_table import add_tool_station, in_basket, tools_near
     from macmujoco.sim import WorldBuilder
-    from macmujoco.sim.tool_table import add_tool_station, in_basket, tools_near
 
     builder = WorldBuilder(size=(4.0, 4.0))
     station = add_tool_station(builder, (2.0, 1.2, 1.2), tools=("screwdriver", "hammer"))

@@ -10,9 +10,9 @@ import pytest
 from bitwise import bitwise_equal
 
 import macmujoco
-from macmujoco.abstract.box_pushing import BIG, BOUNDARY, EMPTY, SMALL, TEAMMATE
-from macmujoco.envs.box_pushing_scene import build_scene, robot_thrust, scene_spec
-from macmujoco.envs.grid import EAST, NORTH, SOUTH, WEST, yaw_of_heading
+from macmujoco.domains.box_pushing.abstract import BIG, BOUNDARY, EMPTY, SMALL, TEAMMATE
+from macmujoco.domains.box_pushing.grid import EAST, NORTH, SOUTH, WEST, yaw_of_heading
+from macmujoco.domains.box_pushing.scene import build_scene, robot_thrust, scene_spec
 from macmujoco.policies import make_policy
 
 MOVE_SMALL0, MOVE_SMALL1, MOVE_BIG0, MOVE_BIG1, PUSH, LEFT, RIGHT, STAY = range(8)
@@ -394,7 +394,7 @@ def test_push_stalling_against_a_jammed_small_box_fails_without_penalty():
 
 
 def test_move_to_times_out_with_a_reason():
-    from macmujoco.envs.box_pushing_controllers import MoveToWaypoint
+    from macmujoco.domains.box_pushing.macros import MoveToWaypoint
 
     env = make(10)
     env.reset(seed=0)

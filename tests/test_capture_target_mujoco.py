@@ -11,8 +11,8 @@ from bitwise import bitwise_equal
 
 import macmujoco
 from eval.bench import capture_target_speed
-from macmujoco.envs.capture_target import TARGET_BLOCK, CaptureTargetEnv
-from macmujoco.envs.capture_target_scene import CELL, PUCK_RADIUS, cell_centre
+from macmujoco.domains.capture_target.mujoco_env import TARGET_BLOCK, CaptureTargetEnv
+from macmujoco.domains.capture_target.scene import CELL, PUCK_RADIUS, cell_centre
 from macmujoco.errors import EpisodeOverError
 from macmujoco.policies import make_policy
 

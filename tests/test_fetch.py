@@ -11,9 +11,9 @@ import pytest
 
 import macmujoco  # noqa: F401  (selects the GL backend before mujoco renders)
 from macmujoco.controllers.arm import PickPlace
+from macmujoco.domains.warehouse.tool_table import add_tool_station, table_scene
 from macmujoco.sim import WorldBuilder
 from macmujoco.sim.fetch import ARM_HOME, ARM_JOINTS, TORSO_HOME, Fetch, reset_with_fetch
-from macmujoco.sim.tool_table import add_tool_station, table_scene
 
 PRIMITIVES = {int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_SPHERE),
               int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER),

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import macmujoco
-from macmujoco.abstract.warehouse import (
+from macmujoco.domains.warehouse.abstract import (
     _FETCH_OBS,
     _TURTLEBOT_OBS,
     AT_TABLE,
@@ -28,11 +28,11 @@ from macmujoco.abstract.warehouse import (
     SEARCH_0,
     WAIT_T,
 )
-from macmujoco.envs.warehouse import WarehouseEnv
-from macmujoco.envs.warehouse_human import HUMAN_STEP_TICKS
-from macmujoco.envs.warehouse_nav import GetTool, RouteDrive, route
-from macmujoco.envs.warehouse_scene import BENCH, BENCH_SLOTS, LANES, TABLE_SPOTS
-from macmujoco.policies.warehouse import WarehouseScripted
+from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS
+from macmujoco.domains.warehouse.mujoco_env import WarehouseEnv
+from macmujoco.domains.warehouse.policies import WarehouseScripted
+from macmujoco.domains.warehouse.scene import BENCH, BENCH_SLOTS, LANES, TABLE_SPOTS
+from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive, route
 
 AGENTS = ("turtlebot_0", "turtlebot_1", "fetch")
 
@@ -354,7 +354,7 @@ def test_render_draws_the_progress_bar():
 
 def test_the_fetch_base_is_bolted_down_and_grasps_ignore_visual_parts(env):
     from macmujoco.controllers.arm import GraspObject
-    from macmujoco.envs.warehouse_scene import FETCH_POSE
+    from macmujoco.domains.warehouse.scene import FETCH_POSE
 
     env.reset(seed=0)
     f = env.fetch

@@ -31,8 +31,8 @@ import macmujoco  # noqa: F401
 from eval.bench.env_speed import replay
 from eval.bench.report import write_json
 from macmujoco.controllers.arm import PassToBasket, PickPlace
+from macmujoco.domains.warehouse.tool_table import add_tool_station, jitter_tools
 from macmujoco.sim import WorldBuilder
-from macmujoco.sim.tool_table import add_tool_station, jitter_tools
 
 FETCH_POSE = (0.9, 1.8, 0.0)
 

@@ -18,7 +18,7 @@
 
 The grasp is a pure friction grasp: rubber pads (condim 6, friction 1.2) squeezed with
 the finger servos' force limit (15 N each); the scene needs elliptic friction cones
-(``macmujoco.sim.tool_table.add_tool_station`` sets them). No weld, no teleport. All
+(``macmujoco.domains.warehouse.tool_table.add_tool_station`` sets them). No weld, no teleport. All
 grasps are top down: the grasp frame's approach axis points down and its finger axis
 is horizontal, perpendicular to the object's long axis (its body x axis).
 
@@ -38,7 +38,9 @@ import mujoco
 import numpy as np
 
 from macmujoco.controllers.base import Controller, check_positive
-from macmujoco.controllers.kinematics import (
+from macmujoco.sim.fetch import Fetch, top_down_quat
+from macmujoco.sim.geometry import vec_norm, wrap_angle
+from macmujoco.sim.kinematics import (
     JointTrajectory,
     PathTrajectory,
     as_quat,
@@ -46,8 +48,6 @@ from macmujoco.controllers.kinematics import (
     quat_from_matrix,
     rotation_error,
 )
-from macmujoco.sim.fetch import Fetch, top_down_quat
-from macmujoco.sim.geometry import vec_norm, wrap_angle
 from macmujoco.status import Status
 
 if TYPE_CHECKING:

@@ -24,9 +24,9 @@ __all__ = ["POLICIES", "EpisodeResult", "Policy", "RandomPolicy", "default_polic
 
 #: env id -> policy name -> "module:Class" (the class takes the env as its argument).
 POLICIES: dict[str, dict[str, str]] = {
-    "BoxPushing-v0": {"optimal": "macmujoco.policies.box_pushing:BoxPushingOptimal"},
-    "CaptureTarget-v0": {"optimal": "macmujoco.policies.capture_target:CaptureTargetOptimal"},
-    "WarehouseToolDelivery-v0": {"scripted": "macmujoco.policies.warehouse:WarehouseScripted"},
+    "BoxPushing-v0": {"optimal": "macmujoco.domains.box_pushing.policies:BoxPushingOptimal"},
+    "CaptureTarget-v0": {"optimal": "macmujoco.domains.capture_target.policies:CaptureTargetOptimal"},
+    "WarehouseToolDelivery-v0": {"scripted": "macmujoco.domains.warehouse.policies:WarehouseScripted"},
 }
 
 

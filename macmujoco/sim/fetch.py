@@ -34,9 +34,9 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from macmujoco.controllers.kinematics import ArmChain, as_vector
 from macmujoco.sim import compose
 from macmujoco.sim.geometry import wrap_angle
+from macmujoco.sim.kinematics import ArmChain, as_vector
 from macmujoco.sim.robots import ROBOT_HANDLES, RobotHandle
 
 if TYPE_CHECKING:

@@ -18,9 +18,9 @@ from macmujoco.sim.simulation import Simulation
 #: scene name -> "module:function(seed: int, start: (x, y, yaw) | "random" | None)".
 SCENES: dict[str, str] = {
     "empty": "macmujoco.sim.scenes:empty_scene",
-    "table": "macmujoco.sim.tool_table:table_controller_scene",
-    "table_screwdriver": "macmujoco.sim.tool_table:table_screwdriver_scene",
-    "table_wrench": "macmujoco.sim.tool_table:table_wrench_scene",
+    "table": "macmujoco.domains.warehouse.tool_table:table_controller_scene",
+    "table_screwdriver": "macmujoco.domains.warehouse.tool_table:table_screwdriver_scene",
+    "table_wrench": "macmujoco.domains.warehouse.tool_table:table_wrench_scene",
 }
 
 

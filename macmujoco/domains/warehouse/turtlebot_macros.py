@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 from macmujoco.controllers.base import check_positive
 from macmujoco.controllers.mobile import MobileController
-from macmujoco.envs.warehouse_scene import LANES, TABLE_SPOTS
+from macmujoco.domains.warehouse.scene import LANES, TABLE_SPOTS
 from macmujoco.sim.geometry import wrap_angle
 from macmujoco.status import Status
 

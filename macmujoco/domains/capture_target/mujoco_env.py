@@ -1,10 +1,10 @@
 """Capture Target in MuJoCo: two TurtleBots catch a randomly moving target puck.
 
 The arena is an ``N x N`` grid of 0.5 m cells (``N`` in 4..30; see
-:mod:`macmujoco.envs.capture_target_scene`), walled, with two TurtleBots (``robot_0`` =
+:mod:`macmujoco.domains.capture_target.scene`), walled, with two TurtleBots (``robot_0`` =
 ``tb0/``, ``robot_1`` = ``tb1/``) and a target: a red puck driven by two slide-joint
 position servos. Agents, actions, observation encoding, global state and ``infos`` are
-those of the abstract backend (:mod:`macmujoco.abstract.capture_target`), so policies
+those of the abstract backend (:mod:`macmujoco.domains.capture_target.abstract`), so policies
 and learners run unchanged on both.
 
 Start: three cells drawn as the abstract backend draws them (three independent uniform
@@ -21,7 +21,7 @@ One tick (``decision_tick`` = 1 s of simulated time):
 2. each robot runs its action through the foundation's controllers:
 
    * primitive ``up/down/left/right`` (0-3): drive to the centre of the neighbouring cell
-     (:class:`~macmujoco.envs.capture_target_nav.CellStep`: turn, or back up when the
+     (:class:`~macmujoco.domains.capture_target.macros.CellStep`: turn, or back up when the
      cell lies behind, then drive), except that with probability ``noise`` the goal
      slips to one of the two sideways neighbours (the paper's transition noise as a
      perturbed goal cell); ``stay`` (4) holds still. Each lasts exactly one tick: it
@@ -31,7 +31,7 @@ One tick (``decision_tick`` = 1 s of simulated time):
      does not fit in 1 s for a TurtleBot, but it usually crosses into the cell). A move
      whose goal cell lies outside the arena is refused: the robot stays and the action
      fails.
-   * macro ``Move_to_Target`` (0): :class:`~macmujoco.envs.capture_target_nav.ChaseTarget`
+   * macro ``Move_to_Target`` (0): :class:`~macmujoco.domains.capture_target.macros.ChaseTarget`
      towards the centre of the robot's goal cell. The goal memory follows the reference
      rule of the abstract backend: it becomes the observed target cell on every tick the
      robot runs Move_to_Target and its latest look (the one at the end of the previous
@@ -84,7 +84,7 @@ them all), and why:
 Observation of a robot (float32, 4 values, encoded exactly as the abstract backend,
 with the reference's scales): ``ix / s, iy / s`` of the cell holding its centre, then the
 cell holding the puck's centre the same way, or ``-1, -1`` when the target is hidden in
-that tick; ``s`` is :func:`~macmujoco.abstract.capture_target.obs_scale`: ``N`` for the
+that tick; ``s`` is :func:`~macmujoco.domains.capture_target.abstract.obs_scale`: ``N`` for the
 macro version, ``(N - 1) / 2`` for the primitive version (observation space
 ``Box(-1, 1)`` or ``Box(-1, 2)``). Global state (6 values): both robots' and the target's
 cells, divided by the same scale.
@@ -96,17 +96,16 @@ import math
 
 import numpy as np
 
-from macmujoco.abstract.capture_target import (
+from macmujoco.controllers.mobile import Stay
+from macmujoco.domains.capture_target.abstract import (
     MACRO_ACTIONS,
     PRIMITIVE_ACTIONS,
     UNSEEN,
     obs_high,
     obs_scale,
 )
-from macmujoco.controllers.mobile import Stay
-from macmujoco.envs.base import MacroEnv, check_int_range
-from macmujoco.envs.capture_target_nav import CellStep, ChaseTarget
-from macmujoco.envs.capture_target_scene import (
+from macmujoco.domains.capture_target.macros import CellStep, ChaseTarget
+from macmujoco.domains.capture_target.scene import (
     CELL,
     PUCK_RADIUS,
     ROBOT_PREFIXES,
@@ -115,6 +114,7 @@ from macmujoco.envs.capture_target_scene import (
     cell_centre,
     cell_of,
 )
+from macmujoco.envs.base import MacroEnv, check_int_range
 from macmujoco.sim.robots import TurtleBot
 from macmujoco.status import Status
 

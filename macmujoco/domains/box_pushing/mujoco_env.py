@@ -2,9 +2,9 @@
 
 Two TurtleBots, two light small boxes and a big box spanning two cells on an ``N x N``
 grid of ``cell_size`` m cells (N in 4..30, layouts of DOMAINS.md, see
-:mod:`macmujoco.envs.box_pushing_scene`). The goal area is the top row (green strip).
+:mod:`macmujoco.domains.box_pushing.scene`). The goal area is the top row (green strip).
 Agents, action indices, observation encoding, state encoding and ``infos`` keys are
-those of the abstract backend (:mod:`macmujoco.abstract.box_pushing`).
+those of the abstract backend (:mod:`macmujoco.domains.box_pushing.abstract`).
 
 Macro-actions (``actions="macro"``), run by controllers at ``control_period``:
 
@@ -91,7 +91,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from macmujoco.abstract.box_pushing import (
+from macmujoco.controllers.base import Controller
+from macmujoco.controllers.mobile import Stay
+from macmujoco.domains.box_pushing.abstract import (
     BIG,
     BIG_BOX_REWARD,
     BOUNDARY,
@@ -105,11 +107,9 @@ from macmujoco.abstract.box_pushing import (
     TEAMMATE,
     TICK_REWARD,
 )
-from macmujoco.controllers.base import Controller
-from macmujoco.controllers.mobile import Stay
-from macmujoco.envs.base import MacroEnv, check_choice, check_int_range
-from macmujoco.envs.box_pushing_controllers import BoxPush, CardinalTurn, MoveToWaypoint
-from macmujoco.envs.box_pushing_scene import (
+from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
+from macmujoco.domains.box_pushing.macros import BoxPush, CardinalTurn, MoveToWaypoint
+from macmujoco.domains.box_pushing.scene import (
     BIG_BOX_PREFIX,
     CELL_SIZE,
     ROBOT_PREFIXES,
@@ -117,7 +117,7 @@ from macmujoco.envs.box_pushing_scene import (
     build_scene,
     scene_spec,
 )
-from macmujoco.envs.grid import STEP, heading_of_yaw
+from macmujoco.envs.base import MacroEnv, check_choice, check_int_range
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.geometry import yaw_from_quat
 from macmujoco.status import Status

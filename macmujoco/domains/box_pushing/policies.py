@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.abstract.box_pushing import EAST, NORTH, WEST, AbstractBoxPushingEnv, layout
+from macmujoco.domains.box_pushing.abstract import EAST, NORTH, WEST, AbstractBoxPushingEnv, layout
 from macmujoco.policies import Policy
 
 _MOVE_TO_SMALL = (0, 1)

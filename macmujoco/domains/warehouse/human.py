@@ -1,6 +1,6 @@
 """The Warehouse human: a kinematic worker that takes tools from TurtleBot baskets.
 
-Progress (as :mod:`macmujoco.abstract.warehouse`): 4 steps of 18 ticks; step ``k + 1``
+Progress (as :mod:`macmujoco.domains.warehouse.abstract`): 4 steps of 18 ticks; step ``k + 1``
 needs tool ``k`` (order 0, 1, 2). Each tick the time in the step grows by one; the human
 advances once the step's 18 ticks are up and the tool for the next step has been
 received (``received > step``); at most one tool ahead (tool ``k`` is only taken while
@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from macmujoco.envs.warehouse_scene import (
+from macmujoco.domains.warehouse.scene import (
     BENCH,
     BENCH_SLOTS,
     HAND_REST,

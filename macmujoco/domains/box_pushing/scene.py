@@ -1,7 +1,7 @@
 """The Box Pushing MuJoCo scene: arena, goal strip, two TurtleBots, two small boxes, a big box.
 
 Composed with the foundation's :class:`~macmujoco.sim.compose.WorldBuilder` (PyMJCF).
-The start layout is the abstract backend's :func:`macmujoco.abstract.box_pushing.layout`
+The start layout is the abstract backend's :func:`macmujoco.domains.box_pushing.abstract.layout`
 (DOMAINS.md), scaled by the cell size (default 0.5 m: a TurtleBot, 0.352 m across,
 turns inside a cell with 7 cm to spare on each side).
 
@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from macmujoco.abstract.box_pushing import Layout, layout
-from macmujoco.envs.grid import Grid, yaw_of_heading
+from macmujoco.domains.box_pushing.abstract import Layout, layout
+from macmujoco.domains.box_pushing.grid import Grid, yaw_of_heading
 from macmujoco.sim.compose import WorldBuilder
 
 #: default cell side (m)

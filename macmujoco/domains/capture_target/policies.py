@@ -6,7 +6,7 @@
   behave alike (in distribution): each robot remembers the last target cell it observed
   (read from its observation with the primitive scale ``(N - 1) / 2``; ``-1, -1`` means
   unseen) and takes the reference planner's move towards it
-  (:func:`~macmujoco.abstract.capture_target.greedy_moves`: the neighbour or the current
+  (:func:`~macmujoco.domains.capture_target.abstract.greedy_moves`: the neighbour or the current
   cell with the smallest flat-grid distance, ties broken at random by the policy's own
   generator, seeded by ``reset(seed)``); the abstract torus wraps the candidate cells,
   the walled MuJoCo arena does not. Stay while the target has not been seen yet.
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.abstract.capture_target import STAY, greedy_moves, obs_scale
+from macmujoco.domains.capture_target.abstract import STAY, greedy_moves, obs_scale
 from macmujoco.policies import Policy
 
 MOVE_TO_TARGET = 0

@@ -1,10 +1,10 @@
 """Warehouse Tool Delivery in MuJoCo physics (``macmujoco.make("WarehouseToolDelivery-v0")``).
 
 Two TurtleBots, a Fetch beside a tool table, three tools and a kinematic human in a
-7 m x 5 m room (:mod:`macmujoco.envs.warehouse_scene`). Agents, action indices, the
+7 m x 5 m room (:mod:`macmujoco.domains.warehouse.scene`). Agents, action indices, the
 observation encodings (the reference's 13 values per TurtleBot and 4 for the Fetch),
 the global state, rewards and ``infos`` are those of the abstract backend
-(:mod:`macmujoco.abstract.warehouse`, whose encoding tables are reused here), so one
+(:mod:`macmujoco.domains.warehouse.abstract`, whose encoding tables are reused here), so one
 policy runs on both.
 
 Macro-actions (controllers at ``control_period``):
@@ -76,7 +76,8 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.abstract.warehouse import (
+from macmujoco.controllers.base import Controller
+from macmujoco.domains.warehouse.abstract import (
     _FETCH_OBS,
     _TURTLEBOT_OBS,
     AT_TABLE,
@@ -107,12 +108,9 @@ from macmujoco.abstract.warehouse import (
     WAIT_T,
     turtlebot_obs_index,
 )
-from macmujoco.controllers.base import Controller
-from macmujoco.envs.base import MacroEnv, check_choice
-from macmujoco.envs.warehouse_fetch import Hold, PassTool, SearchTool
-from macmujoco.envs.warehouse_human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
-from macmujoco.envs.warehouse_nav import GetTool, RouteDrive
-from macmujoco.envs.warehouse_scene import (
+from macmujoco.domains.warehouse.fetch_macros import Hold, PassTool, SearchTool
+from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
+from macmujoco.domains.warehouse.scene import (
     FETCH_PREFIX,
     ROOM,
     TABLE_SPOTS,
@@ -124,6 +122,8 @@ from macmujoco.envs.warehouse_scene import (
     layout,
     station_from_world,
 )
+from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive
+from macmujoco.envs.base import MacroEnv, check_choice
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.fetch import Fetch
 from macmujoco.status import Status

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Protocol
 
 from macmujoco.controllers.base import Controller
 from macmujoco.controllers.mobile import GoToPose, Push, Turn
-from macmujoco.envs.grid import HALF_PI, STEP, Grid, heading_of_yaw, yaw_of_heading
+from macmujoco.domains.box_pushing.grid import HALF_PI, STEP, Grid, heading_of_yaw, yaw_of_heading
 from macmujoco.status import Status
 
 if TYPE_CHECKING:

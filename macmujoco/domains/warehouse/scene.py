@@ -35,8 +35,8 @@ from dataclasses import dataclass
 from dm_control import mjcf
 
 import macmujoco.sim.fetch  # noqa: F401  (registers the "fetch" robot kind)
+from macmujoco.domains.warehouse.tool_table import TABLE_HEIGHT, TOOLS, table_model
 from macmujoco.sim.compose import WorldBuilder, load_model
-from macmujoco.sim.tool_table import TABLE_HEIGHT, TOOLS, table_model
 
 ROOM = (7.0, 5.0)
 PARTITION_X = 3.5
@@ -152,7 +152,7 @@ def _bench_model() -> mjcf.RootElement:
 
 
 #: friction-to-normal impedance ratio of the room (MuJoCo ``impratio``). The tool
-#: table's 10 (macmujoco.sim.tool_table) makes the Newton solver take ~25% more
+#: table's 10 (macmujoco.domains.warehouse.tool_table) makes the Newton solver take ~25% more
 #: iterations (``mj_step`` ~15% slower here); the grasps do not need it: over the first
 #: three scripted episodes (seeds 0-2) the tool's drift in the grip frame while both pads
 #: hold it was median 2.3 / max 5.3 mm at 10 and 2.5 / 5.0 mm at 3, with the same returns.

@@ -2,7 +2,7 @@
 three tools (reference returns, rollout videos).
 
 It reads only the agents' macro-observations and ``infos`` (the reference's 13- and
-4-value layouts of :mod:`macmujoco.abstract.warehouse`), so it runs on both backends.
+4-value layouts of :mod:`macmujoco.domains.warehouse.abstract`), so it runs on both backends.
 
 * Fetch: the plan Search_Tool(0), Pass_to_T(1), Search_Tool(1), Pass_to_T(0),
   Search_Tool(2), Pass_to_T(1); a step of the plan is repeated until it succeeds, and a
@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.abstract.warehouse import (
+from macmujoco.domains.warehouse.abstract import (
     FETCH_OBS_BESIDE,
     GET_TOOL,
     GO_TO_WS,
