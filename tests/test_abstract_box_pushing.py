@@ -13,7 +13,9 @@ import pytest
 
 import macmujoco
 from macmujoco.abstract.canvas import BIG_BOX, GOAL, ROBOT_COLORS, SMALL_BOX
-from macmujoco.domains.box_pushing.abstract import (
+from macmujoco.domains.box_pushing.abstract import AbstractBoxPushingEnv
+from macmujoco.domains.box_pushing.policies import macro_plan, plan_ticks
+from macmujoco.domains.box_pushing.spec import (
     BIG,
     BOUNDARY,
     EAST,
@@ -27,11 +29,9 @@ from macmujoco.domains.box_pushing.abstract import (
     TEAMMATE,
     WALL,
     WEST,
-    AbstractBoxPushingEnv,
     layout,
     observation_of,
 )
-from macmujoco.domains.box_pushing.policies import macro_plan, plan_ticks
 from macmujoco.policies import discounted_return, make_policy, run_episode
 
 M2S0, M2S1, M2B0, M2B1, PUSH, LEFT, RIGHT, STAY = range(8)

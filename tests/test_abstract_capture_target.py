@@ -16,13 +16,13 @@ from bitwise import bitwise_equal
 
 import macmujoco
 from macmujoco.abstract.canvas import RED, ROBOT_COLORS
-from macmujoco.domains.capture_target.abstract import (
+from macmujoco.domains.capture_target.abstract import AbstractCaptureTargetEnv
+from macmujoco.domains.capture_target.spec import (
     DOWN,
     LEFT,
     RIGHT,
     STAY,
     UP,
-    AbstractCaptureTargetEnv,
     greedy_moves,
     obs_scale,
 )

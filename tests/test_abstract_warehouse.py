@@ -15,7 +15,8 @@ import pytest
 
 import macmujoco
 from macmujoco.abstract.canvas import ROBOT_COLORS
-from macmujoco.domains.warehouse.abstract import (
+from macmujoco.domains.warehouse.abstract import AbstractWarehouseEnv
+from macmujoco.domains.warehouse.spec import (
     AT_TABLE,
     AT_TR,
     AT_WS,
@@ -33,7 +34,6 @@ from macmujoco.domains.warehouse.abstract import (
     TURTLEBOT_STARTS,
     WAIT_T,
     WS,
-    AbstractWarehouseEnv,
     round_cm,
 )
 from macmujoco.policies import make_policy

@@ -10,9 +10,9 @@ import pytest
 from bitwise import bitwise_equal
 
 import macmujoco
-from macmujoco.domains.box_pushing.abstract import BIG, BOUNDARY, EMPTY, SMALL, TEAMMATE
 from macmujoco.domains.box_pushing.grid import EAST, NORTH, SOUTH, WEST, yaw_of_heading
 from macmujoco.domains.box_pushing.scene import build_scene, robot_thrust, scene_spec
+from macmujoco.domains.box_pushing.spec import BIG, BOUNDARY, EMPTY, SMALL, TEAMMATE
 from macmujoco.policies import make_policy
 
 MOVE_SMALL0, MOVE_SMALL1, MOVE_BIG0, MOVE_BIG1, PUSH, LEFT, RIGHT, STAY = range(8)

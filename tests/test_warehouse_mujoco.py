@@ -10,7 +10,11 @@ import numpy as np
 import pytest
 
 import macmujoco
-from macmujoco.domains.warehouse.abstract import (
+from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS
+from macmujoco.domains.warehouse.mujoco_env import WarehouseEnv
+from macmujoco.domains.warehouse.policies import WarehouseScripted
+from macmujoco.domains.warehouse.scene import BENCH, BENCH_SLOTS, LANES, TABLE_SPOTS
+from macmujoco.domains.warehouse.spec import (
     _FETCH_OBS,
     _TURTLEBOT_OBS,
     AT_TABLE,
@@ -28,10 +32,6 @@ from macmujoco.domains.warehouse.abstract import (
     SEARCH_0,
     WAIT_T,
 )
-from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS
-from macmujoco.domains.warehouse.mujoco_env import WarehouseEnv
-from macmujoco.domains.warehouse.policies import WarehouseScripted
-from macmujoco.domains.warehouse.scene import BENCH, BENCH_SLOTS, LANES, TABLE_SPOTS
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive, route
 
 AGENTS = ("turtlebot_0", "turtlebot_1", "fetch")

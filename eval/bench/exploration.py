@@ -39,7 +39,7 @@ import numpy as np
 
 import macmujoco
 from eval.bench.report import header, print_table, write_json
-from macmujoco.domains.box_pushing.abstract import BIG, BIG_BOX_REWARD, MACRO_ACTIONS
+from macmujoco.domains.box_pushing.spec import BIG, BIG_BOX_REWARD, MACRO_ACTIONS
 from macmujoco.policies import RandomPolicy, run_episode
 
 PUSH = MACRO_ACTIONS.index("Push")

@@ -93,7 +93,17 @@ import numpy as np
 
 from macmujoco.controllers.base import Controller
 from macmujoco.controllers.mobile import Stay
-from macmujoco.domains.box_pushing.abstract import (
+from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
+from macmujoco.domains.box_pushing.macros import BoxPush, CardinalTurn, MoveToWaypoint
+from macmujoco.domains.box_pushing.scene import (
+    BIG_BOX_PREFIX,
+    CELL_SIZE,
+    ROBOT_PREFIXES,
+    SMALL_BOX_PREFIXES,
+    build_scene,
+    scene_spec,
+)
+from macmujoco.domains.box_pushing.spec import (
     BIG,
     BIG_BOX_REWARD,
     BOUNDARY,
@@ -106,16 +116,6 @@ from macmujoco.domains.box_pushing.abstract import (
     SMALL_BOX_REWARD,
     TEAMMATE,
     TICK_REWARD,
-)
-from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
-from macmujoco.domains.box_pushing.macros import BoxPush, CardinalTurn, MoveToWaypoint
-from macmujoco.domains.box_pushing.scene import (
-    BIG_BOX_PREFIX,
-    CELL_SIZE,
-    ROBOT_PREFIXES,
-    SMALL_BOX_PREFIXES,
-    build_scene,
-    scene_spec,
 )
 from macmujoco.envs.base import MacroEnv, check_choice, check_int_range
 from macmujoco.sim import DEFAULT_CLOCKS

@@ -36,7 +36,8 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.domains.box_pushing.abstract import EAST, NORTH, WEST, AbstractBoxPushingEnv, layout
+from macmujoco.domains.box_pushing.abstract import AbstractBoxPushingEnv
+from macmujoco.domains.box_pushing.spec import EAST, NORTH, WEST, layout
 from macmujoco.policies import Policy
 
 _MOVE_TO_SMALL = (0, 1)

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from macmujoco.domains.box_pushing.abstract import Layout, layout
 from macmujoco.domains.box_pushing.grid import Grid, yaw_of_heading
+from macmujoco.domains.box_pushing.spec import Layout, layout
 from macmujoco.sim.compose import WorldBuilder
 
 #: default cell side (m)

@@ -97,13 +97,6 @@ import math
 import numpy as np
 
 from macmujoco.controllers.mobile import Stay
-from macmujoco.domains.capture_target.abstract import (
-    MACRO_ACTIONS,
-    PRIMITIVE_ACTIONS,
-    UNSEEN,
-    obs_high,
-    obs_scale,
-)
 from macmujoco.domains.capture_target.macros import CellStep, ChaseTarget
 from macmujoco.domains.capture_target.scene import (
     CELL,
@@ -113,6 +106,13 @@ from macmujoco.domains.capture_target.scene import (
     build_world,
     cell_centre,
     cell_of,
+)
+from macmujoco.domains.capture_target.spec import (
+    MACRO_ACTIONS,
+    PRIMITIVE_ACTIONS,
+    UNSEEN,
+    obs_high,
+    obs_scale,
 )
 from macmujoco.envs.base import MacroEnv, check_int_range
 from macmujoco.sim.robots import TurtleBot

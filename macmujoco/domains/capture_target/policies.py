@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.domains.capture_target.abstract import STAY, greedy_moves, obs_scale
+from macmujoco.domains.capture_target.spec import STAY, greedy_moves, obs_scale
 from macmujoco.policies import Policy
 
 MOVE_TO_TARGET = 0

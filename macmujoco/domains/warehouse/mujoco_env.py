@@ -77,7 +77,21 @@ from typing import Any
 import numpy as np
 
 from macmujoco.controllers.base import Controller
-from macmujoco.domains.warehouse.abstract import (
+from macmujoco.domains.warehouse.fetch_macros import Hold, PassTool, SearchTool
+from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
+from macmujoco.domains.warehouse.scene import (
+    FETCH_PREFIX,
+    ROOM,
+    TABLE_SPOTS,
+    TOOL_PREFIXES,
+    TR_SLOTS,
+    TURTLEBOT_PREFIXES,
+    WS_SLOTS,
+    build_scene,
+    layout,
+    station_from_world,
+)
+from macmujoco.domains.warehouse.spec import (
     _FETCH_OBS,
     _TURTLEBOT_OBS,
     AT_TABLE,
@@ -107,20 +121,6 @@ from macmujoco.domains.warehouse.abstract import (
     TURTLEBOT_OBS_DIM,
     WAIT_T,
     turtlebot_obs_index,
-)
-from macmujoco.domains.warehouse.fetch_macros import Hold, PassTool, SearchTool
-from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
-from macmujoco.domains.warehouse.scene import (
-    FETCH_PREFIX,
-    ROOM,
-    TABLE_SPOTS,
-    TOOL_PREFIXES,
-    TR_SLOTS,
-    TURTLEBOT_PREFIXES,
-    WS_SLOTS,
-    build_scene,
-    layout,
-    station_from_world,
 )
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive
 from macmujoco.envs.base import MacroEnv, check_choice

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.domains.warehouse.abstract import (
+from macmujoco.domains.warehouse.spec import (
     FETCH_OBS_BESIDE,
     GET_TOOL,
     GO_TO_WS,
