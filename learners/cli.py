@@ -30,18 +30,12 @@ from learners.config import (
     parse_override,
     preset_names,
 )
+from macmujoco.domains import DOMAINS
 
-#: (env, algo) -> the preset holding the authors' settings for it.
+#: (env, algo) -> the preset holding the authors' settings for it (from the domains'
+#: descriptors).
 MATCHING_PRESETS: dict[tuple[str, str], str] = {
-    ("BoxPushing-v0", "dec-hddrqn"): "boxpushing_dec",
-    ("BoxPushing-v0", "dec-hdrqn"): "boxpushing_primitive",
-    ("BoxPushing-v0", "cen-ddrqn"): "boxpushing_cen",
-    ("BoxPushing-v0", "cen-ddrqn-uncond"): "boxpushing_cen",
-    ("CaptureTarget-v0", "dec-hddrqn"): "capturetarget_dec",
-    ("CaptureTarget-v0", "dec-hdrqn"): "capturetarget_dec",
-    ("WarehouseToolDelivery-v0", "dec-hddrqn"): "warehouse_dec",
-    ("WarehouseToolDelivery-v0", "cen-ddrqn"): "warehouse_cen",
-    ("WarehouseToolDelivery-v0", "cen-ddrqn-uncond"): "warehouse_cen",
+    (env_id, algo): preset for env_id, d in DOMAINS.items() for algo, preset in d.presets.items()
 }
 DEFAULT_PRESET = "quick"
 #: fields with their own short flags (in the "common" group).

@@ -6,6 +6,8 @@ Importing this package selects a headless OpenGL backend when none is set (see
 :mod:`macmujoco._gl`) and never imports torch.
 """
 
+import gymnasium
+
 from macmujoco import _gl  # noqa: F401  (must run before the first `import mujoco`)
 from macmujoco.registry import ENVS, make
 from macmujoco.status import Status
@@ -15,14 +17,12 @@ __all__ = ["ENVS", "Status", "make", "__version__"]
 
 
 def _register_gymnasium() -> None:
-    import gymnasium
-
     for env_id in ENVS:
         name = f"macmujoco/{env_id}"
         if name not in gymnasium.registry:
             gymnasium.register(
                 id=name,
-                entry_point="macmujoco.envs.joint:JointEnv",
+                entry_point="macmujoco.registry:make_joint",
                 kwargs={"env_id": env_id},
                 disable_env_checker=True,
             )

@@ -1,33 +1,29 @@
 """Environment registry and :func:`make`.
 
 Each domain has up to two backends behind one API: ``"mujoco"`` (physics) and
-``"abstract"`` (the paper's reference dynamics). An entry names the class by import
-path so that importing macmujoco stays cheap.
+``"abstract"`` (the paper's reference dynamics). The table is read from the domains'
+descriptors, which name the classes by import path so that importing macmujoco stays
+cheap.
 """
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
+import inspect
 from typing import Any
 
-#: env id -> backend -> "module:Class" (None: not available yet).
+from macmujoco.domains import DOMAINS
+from macmujoco.envs.joint import JointEnv
+from macmujoco.envs.spec import BACKENDS, load
+
+#: env id -> backend -> "module:Class" (None: not available yet), read from the
+#: domains' descriptors (:data:`macmujoco.domains.DOMAINS`).
 ENVS: dict[str, dict[str, str | None]] = {
-    "BoxPushing-v0": {
-        "mujoco": "macmujoco.domains.box_pushing.mujoco_env:BoxPushingEnv",
-        "abstract": "macmujoco.domains.box_pushing.abstract:AbstractBoxPushingEnv",
-    },
-    "CaptureTarget-v0": {
-        "mujoco": "macmujoco.domains.capture_target.mujoco_env:CaptureTargetEnv",
-        "abstract": "macmujoco.domains.capture_target.abstract:AbstractCaptureTargetEnv",
-    },
-    "WarehouseToolDelivery-v0": {
-        "mujoco": "macmujoco.domains.warehouse.mujoco_env:WarehouseEnv",
-        "abstract": "macmujoco.domains.warehouse.abstract:AbstractWarehouseEnv",
-    },
+    env_id: {b: d.backends.get(b) for b in BACKENDS} for env_id, d in DOMAINS.items()
 }
 
-BACKENDS = ("mujoco", "abstract")
+__all__ = ["BACKENDS", "CLOCK_OPTIONS", "DOMAINS", "ENVS", "env_class", "has_backend",
+           "make", "make_joint", "portable_options"]
 
 
 def has_backend(env_id: str, backend: str) -> bool:
@@ -55,8 +51,7 @@ def env_class(env_id: str, backend: str = "mujoco") -> type:
             f"{env_id} has no {backend!r} backend yet; only {have} is available "
             f"(use backend={have[0]!r})"
         )
-    module, cls = target.split(":")
-    return getattr(importlib.import_module(module), cls)
+    return load(target)
 
 
 #: env options of the physics clocks (s); the abstract backends (whose tick is the unit)
@@ -69,8 +64,6 @@ def portable_options(env_id: str, backend: str, options: dict[str, Any]) -> dict
     (:data:`CLOCK_OPTIONS`) dropped where that backend's env does not take them (a policy
     trained with a 2 s tick runs on the abstract grid as it is); every other option is
     kept, so that the env names a bad one."""
-    import inspect
-
     takes = inspect.signature(env_class(env_id, backend)).parameters
     return {k: v for k, v in options.items() if k not in CLOCK_OPTIONS or k in takes}
 
@@ -83,3 +76,10 @@ def make(env_id: str, backend: str = "mujoco", **kwargs: Any):
     ones raise a TypeError naming them.
     """
     return env_class(env_id, backend)(**kwargs)
+
+
+def make_joint(env_id: str, backend: str = "mujoco", **kwargs: Any):
+    """The joint-action Gymnasium view (:class:`~macmujoco.envs.joint.JointEnv`) of
+    ``make(env_id, backend, **kwargs)``: the entry point of ``gymnasium.make(
+    "macmujoco/" + env_id)``."""
+    return JointEnv(make(env_id, backend=backend, **kwargs))

@@ -1,8 +1,8 @@
 """API conformance of every registered environment, backend and action kind.
 
-Parametrised over ``macmujoco.registry.ENVS``: an entry joins the suite as soon as its
-module exists, so the MuJoCo backends are covered as they land. Each case runs with
-small, fast options (``FAST_OPTIONS``).
+Parametrised over the domains' descriptors (``macmujoco.domains.DOMAINS``): a domain
+joins the suite with its package, each backend as soon as its module exists. Each case
+runs with the descriptor's action kinds and small, fast options (``test_options``).
 """
 
 from __future__ import annotations
@@ -17,25 +17,10 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import macmujoco
+from macmujoco.domains import DOMAINS
 from macmujoco.errors import EpisodeOverError
 from macmujoco.registry import ENVS, has_backend
 
-#: action kinds each domain offers
-ACTION_KINDS = {
-    "BoxPushing-v0": ("macro", "primitive"),
-    "CaptureTarget-v0": ("macro", "primitive"),
-    "WarehouseToolDelivery-v0": ("macro",),
-}
-#: small, fast options per (env id, backend); ``actions`` is added per case (every
-#: domain accepts it, also those with macro-actions only)
-FAST_OPTIONS = {
-    ("BoxPushing-v0", "abstract"): {"grid_size": 6, "horizon": 40},
-    ("BoxPushing-v0", "mujoco"): {"grid_size": 4, "horizon": 6},
-    ("CaptureTarget-v0", "abstract"): {"grid_size": 4, "horizon": 40},
-    ("CaptureTarget-v0", "mujoco"): {"grid_size": 4, "horizon": 6},
-    ("WarehouseToolDelivery-v0", "abstract"): {"horizon": 60},
-    ("WarehouseToolDelivery-v0", "mujoco"): {"horizon": 6},
-}
 #: rollout lengths (ticks) per backend for the property checks
 CYCLES = {"abstract": 200, "mujoco": 8}
 
@@ -45,12 +30,12 @@ CASES = [
     for env_id, backends in ENVS.items()
     for backend in backends
     if has_backend(env_id, backend)
-    for kind in ACTION_KINDS[env_id]
+    for kind in DOMAINS[env_id].action_kinds
 ]
 
 
 def _options(env_id: str, backend: str, kind: str) -> dict:
-    return {**FAST_OPTIONS[(env_id, backend)], "actions": kind}
+    return {**DOMAINS[env_id].test_options[backend], "actions": kind}
 
 
 def _make(env_id: str, backend: str, kind: str, **extra):

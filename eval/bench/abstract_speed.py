@@ -24,18 +24,11 @@ import numpy as np
 
 import macmujoco
 from eval.bench.report import header, speed_parser, write_json
+from macmujoco.domains import DOMAINS
 
-#: (label, env id, options) measured by default.
-CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
-    ("BoxPushing-v0 10x10 macro", "BoxPushing-v0", {"grid_size": 10, "actions": "macro"}),
-    ("BoxPushing-v0 10x10 primitive", "BoxPushing-v0",
-     {"grid_size": 10, "actions": "primitive"}),
-    ("BoxPushing-v0 30x30 macro", "BoxPushing-v0", {"grid_size": 30, "actions": "macro"}),
-    ("CaptureTarget-v0 10x10 macro", "CaptureTarget-v0",
-     {"grid_size": 10, "actions": "macro"}),
-    ("CaptureTarget-v0 10x10 primitive", "CaptureTarget-v0",
-     {"grid_size": 10, "actions": "primitive"}),
-    ("WarehouseToolDelivery-v0", "WarehouseToolDelivery-v0", {}),
+#: (label, env id, options) measured by default: each domain's ``speed_cases``.
+CASES: tuple[tuple[str, str, dict[str, Any]], ...] = tuple(
+    (label, env_id, options) for env_id, d in DOMAINS.items() for label, options in d.speed_cases
 )
 
 

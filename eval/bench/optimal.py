@@ -31,18 +31,16 @@ from typing import Any
 import numpy as np
 
 import macmujoco
+from macmujoco.domains import DOMAINS
 from macmujoco.policies import discounted_return, make_policy, reference_policy, run_episode
 from macmujoco.registry import BACKENDS, has_backend
 from macmujoco.registry import ENVS as ENVS  # the registry table, re-exported
 
-BOX_PUSHING_SIZES = (4, 6, 8, 10, 12, 14, 20, 30)
-CAPTURE_TARGET_SIZES = (4, 10)
-WAREHOUSE_SPEEDS = (0.6, 0.8)
-GAMMAS = {"BoxPushing-v0": (0.95, 0.98), "CaptureTarget-v0": (0.95, 0.98),
-          "WarehouseToolDelivery-v0": (0.95, 0.98, 1.0)}
+#: env id -> discount factors of its reference returns (from the domains' descriptors)
+GAMMAS = {env_id: d.gammas for env_id, d in DOMAINS.items()}
 #: env id -> its scripted reference policy (:func:`macmujoco.policies.reference_policy`)
 POLICY = {env_id: reference_policy(env_id) for env_id in GAMMAS}
-STOCHASTIC = {"CaptureTarget-v0"}
+STOCHASTIC = {env_id for env_id, d in DOMAINS.items() if d.stochastic}
 #: seeds averaged for stochastic domains, per backend
 DEFAULT_EPISODES = {"abstract": 2000, "mujoco": 40}
 
@@ -76,16 +74,11 @@ def evaluate(env_id: str, backend: str, options: dict[str, Any], episodes: int) 
 
 
 def cases(env_id: str) -> list[tuple[str, str, dict[str, Any]]]:
-    """(action kind, size label, constructor options) measured for ``env_id``."""
-    if env_id == "BoxPushing-v0":
-        return [(k, str(n), {"grid_size": n, "actions": k})
-                for k in ("macro", "primitive") for n in BOX_PUSHING_SIZES]
-    if env_id == "CaptureTarget-v0":
-        return [(k, str(n), {"grid_size": n, "actions": k})
-                for k in ("macro", "primitive") for n in CAPTURE_TARGET_SIZES]
-    if env_id == "WarehouseToolDelivery-v0":
-        return [("macro", f"v={v:g}", {"turtlebot_speed": v}) for v in WAREHOUSE_SPEEDS]
-    raise ValueError(f"no reference cases for {env_id!r}; known: {sorted(POLICY)}")
+    """(action kind, size label, constructor options) measured for ``env_id`` (its
+    descriptor's ``reference_cases``)."""
+    if env_id not in DOMAINS or not DOMAINS[env_id].reference_cases:
+        raise ValueError(f"no reference cases for {env_id!r}; known: {sorted(POLICY)}")
+    return [(k, label, dict(options)) for k, label, options in DOMAINS[env_id].reference_cases]
 
 
 def measure(backend: str, episodes: int = 200,

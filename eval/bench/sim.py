@@ -44,17 +44,14 @@ import macmujoco  # noqa: F401  (selects the headless GL backend before mujoco l
 from eval.bench.env_speed import Recorder, replay
 from eval.bench.report import header, print_table, write_json
 from macmujoco.controllers.mobile import GoToPose
+from macmujoco.domains import DOMAINS
 from macmujoco.sim import DEFAULT_CLOCKS, Simulation, WorldBuilder
 
 #: backend -> env id ("*": any) -> "module:function(args) -> dict" measuring the tick
-#: rate of ``--env`` (each domain's benchmark lives in its own module).
+#: rate of ``--env`` (each domain's descriptor names its MuJoCo benchmark).
 ENV_BENCHES: dict[str, dict[str, str]] = {
     "abstract": {"*": "eval.bench.abstract_speed:measure"},
-    "mujoco": {
-        "BoxPushing-v0": "eval.bench.box_pushing_speed:measure",
-        "CaptureTarget-v0": "eval.bench.capture_target_speed:bench",
-        "WarehouseToolDelivery-v0": "eval.bench.warehouse_speed:bench",
-    },
+    "mujoco": {env_id: d.bench for env_id, d in DOMAINS.items() if d.bench},
 }
 #: per backend: default ``--ticks`` and ``--repeats`` of the environment benchmarks.
 ENV_DEFAULTS = {"abstract": (200_000, 3), "mujoco": (500, 3)}

@@ -6,25 +6,27 @@ agents' macro-observations, the reward the shared team reward. ``info`` holds th
 per-agent ``infos`` of the parallel env under ``info["agents"]`` plus ``info["state"]``
 (the global state). Unlike the parallel env, whose observation and mask arrays are
 shared read-only objects (cheap), the joint view returns fresh writable copies, as
-Gymnasium's checker requires. Registered as ``macmujoco/<EnvId>`` on ``import macmujoco``.
+Gymnasium's checker requires. Registered as ``macmujoco/<EnvId>`` on ``import macmujoco``
+(through :func:`macmujoco.registry.make_joint`, which makes the parallel env it wraps).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+if TYPE_CHECKING:
+    from macmujoco.envs.base import MacroEnv
+
 
 class JointEnv(gym.Env):
     """Joint-action Gymnasium wrapper (see module docstring)."""
 
-    def __init__(self, env_id: str, backend: str = "mujoco", **kwargs: Any) -> None:
-        from macmujoco.registry import make
-
-        self.par = make(env_id, backend=backend, **kwargs)
+    def __init__(self, env: MacroEnv) -> None:
+        self.par = env
         self.metadata = dict(self.par.metadata)
         self.render_mode = self.par.render_mode
         agents = self.par.possible_agents

@@ -10,57 +10,22 @@ scripted reference policy; :func:`run_episode` runs one episode of any policy.
 
 from __future__ import annotations
 
-import abc
-import importlib
 from typing import Any
 
-import numpy as np
-
+from macmujoco.domains import DOMAINS
+from macmujoco.envs.spec import load
+from macmujoco.policies.base import Policy, RandomPolicy, default_policy
 from macmujoco.policies.episode import EpisodeResult, discounted_return, run_episode
 
 __all__ = ["POLICIES", "EpisodeResult", "Policy", "RandomPolicy", "default_policy",
            "discounted_return", "make_policy", "policy_names", "reference_policy",
            "run_episode"]
 
-#: env id -> policy name -> "module:Class" (the class takes the env as its argument).
+#: env id -> policy name -> "module:Class" (the class takes the env as its argument),
+#: read from the domains' descriptors.
 POLICIES: dict[str, dict[str, str]] = {
-    "BoxPushing-v0": {"optimal": "macmujoco.domains.box_pushing.policies:BoxPushingOptimal"},
-    "CaptureTarget-v0": {"optimal": "macmujoco.domains.capture_target.policies:CaptureTargetOptimal"},
-    "WarehouseToolDelivery-v0": {"scripted": "macmujoco.domains.warehouse.policies:WarehouseScripted"},
+    env_id: dict(d.policies) for env_id, d in DOMAINS.items()
 }
-
-
-class Policy(abc.ABC):
-    """Base class: ``reset(seed)`` at episode start, ``act(obs, infos)`` every tick."""
-
-    def __init__(self, env: Any) -> None:
-        self.env = env
-
-    def reset(self, seed: int | None = None) -> None:  # noqa: B027 (optional hook)
-        """Called at episode start; stateless policies need nothing."""
-
-    @abc.abstractmethod
-    def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict]) -> dict[str, int]:
-        """The action of every agent for this tick (see the module docstring)."""
-
-
-class RandomPolicy(Policy):
-    """Uniform over each agent's allowed actions (``infos[agent]["action_mask"]``)."""
-
-    def __init__(self, env: Any) -> None:
-        super().__init__(env)
-        self.rng = np.random.default_rng()
-
-    def reset(self, seed: int | None = None) -> None:
-        if seed is not None:
-            self.rng = np.random.default_rng(seed)
-
-    def act(self, obs, infos):
-        out = {}
-        for agent in self.env.possible_agents:
-            allowed = np.flatnonzero(infos[agent]["action_mask"])
-            out[agent] = int(allowed[self.rng.integers(len(allowed))])
-        return out
 
 
 def policy_names(env_id: str) -> list[str]:
@@ -68,16 +33,6 @@ def policy_names(env_id: str) -> list[str]:
     if env_id not in POLICIES:
         raise ValueError(f"unknown environment {env_id!r}; available: {sorted(POLICIES)}")
     return sorted([*POLICIES[env_id], "random"])
-
-
-def default_policy(names: list[str]) -> str:
-    """``optimal`` if among ``names``, else ``scripted``, else the first scripted one,
-    else ``random``."""
-    for name in ("optimal", "scripted"):
-        if name in names:
-            return name
-    scripted = [n for n in names if n != "random"]
-    return scripted[0] if scripted else "random"
 
 
 def reference_policy(env_id: str) -> str:
@@ -94,5 +49,4 @@ def make_policy(name: str, env: Any, env_id: str | None = None) -> Policy:
         raise ValueError(f"unknown policy {name!r} for {env_id}; available: {names}")
     if name == "random":
         return RandomPolicy(env)
-    module, cls = POLICIES[env_id][name].split(":")
-    return getattr(importlib.import_module(module), cls)(env)
+    return load(POLICIES[env_id][name])(env)
