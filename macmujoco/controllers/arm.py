@@ -37,7 +37,8 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from macmujoco.controllers.base import Controller, check_positive
+from macmujoco.checks import check_positive
+from macmujoco.controllers.base import Controller
 from macmujoco.sim.fetch import Fetch, top_down_quat
 from macmujoco.sim.geometry import vec_norm, wrap_angle
 from macmujoco.sim.kinematics import (

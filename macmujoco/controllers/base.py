@@ -31,6 +31,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from macmujoco.checks import check_positive
 from macmujoco.status import Status
 
 if TYPE_CHECKING:
@@ -45,29 +46,6 @@ Predicate = Callable[["Simulation"], "bool | str | None"]
 _SHARED = frozenset({"robot", "sim", "predicate"})
 
 _EPS_T = 1e-6  # s; tolerance when comparing accumulated simulated time to a duration
-
-
-def check_positive(name: str, value: Any, *, allow_none: bool = False, unit: str = "") -> float | None:
-    """Return ``value`` as a float if it is a positive finite number, else ValueError."""
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            math.isfinite(value) and value > 0):
-        raise ValueError(f"{name}={value!r} must be a positive finite number{' of ' + unit if unit else ''}")
-    return float(value)
-
-
-def check_vector(name: str, value: Any, n: int, what: str) -> tuple[float, ...]:
-    """Return ``value`` as a tuple of ``n`` finite floats, else ValueError naming it."""
-    try:
-        vals = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r} must be {n} numbers ({what})") from None
-    if len(vals) != n:
-        raise ValueError(f"{name}={value!r} must have {n} values ({what}), got {len(vals)}")
-    if not all(math.isfinite(v) for v in vals):
-        raise ValueError(f"{name}={value!r} must be finite ({what})")
-    return vals
 
 
 class Controller:

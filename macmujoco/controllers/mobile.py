@@ -19,13 +19,8 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from macmujoco.controllers.base import (
-    Controller,
-    Predicate,
-    check_positive,
-    check_vector,
-    predicate_reason,
-)
+from macmujoco.checks import check_positive, check_vector
+from macmujoco.controllers.base import Controller, Predicate, predicate_reason
 from macmujoco.sim.geometry import wrap_angle
 from macmujoco.status import Status
 

@@ -54,26 +54,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from macmujoco.checks import INT_TYPES, check_choice, check_int_range
 from macmujoco.errors import EpisodeOverError
 from macmujoco.status import Status
 
-_INT_TYPES = (int, np.integer)
 ACTION_KINDS = ("macro", "primitive")
-
-
-def check_choice(name: str, value: Any, allowed: tuple | list) -> None:
-    """Raise a ValueError naming ``value`` and the allowed values if it is not one."""
-    if value not in allowed:
-        raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
-
-
-def check_int_range(name: str, value: Any, lo: int, hi: int) -> int:
-    """Return ``value`` as int if it is an integer in [lo, hi], else raise ValueError."""
-    if isinstance(value, bool) or not isinstance(value, _INT_TYPES):
-        raise ValueError(f"{name}={value!r} must be an integer in [{lo}, {hi}]")
-    if not lo <= value <= hi:
-        raise ValueError(f"{name}={value!r} is out of range; allowed: integers in [{lo}, {hi}]")
-    return int(value)
 
 
 class MacroEnv(ParallelEnv, abc.ABC):
@@ -202,7 +187,7 @@ class MacroEnv(ParallelEnv, abc.ABC):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; ``seed`` (int >= 0) makes it reproducible bitwise."""
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, _INT_TYPES) or seed < 0:
+            if isinstance(seed, bool) or not isinstance(seed, INT_TYPES) or seed < 0:
                 raise ValueError(f"seed={seed!r} must be a non-negative integer or None")
             self._rng = np.random.default_rng(int(seed))
         elif self._rng is None:

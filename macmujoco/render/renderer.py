@@ -226,11 +226,6 @@ class OffscreenRenderer:
         self._fixed.fixedcamid = cam_id
         return self._fixed
 
-    @property
-    def free_camera(self) -> mujoco.MjvCamera:
-        """The free camera (edit ``lookat``, ``distance`` (m), ``azimuth``/``elevation`` (deg))."""
-        return self._free
-
     def render(self, data: mujoco.MjData, camera: str | int | None | EllipsisType = ...,
                *, out: np.ndarray | None = None) -> np.ndarray:
         """Render ``data`` and return a new ``uint8`` array (height, width, 3).

@@ -1,4 +1,4 @@
-"""Simulation core: scene composition (PyMJCF), robot handles and :class:`Simulation`.
+"""Simulation core: scene composition (PyMJCF), robot entities and :class:`Simulation`.
 
 Typical use::
 
@@ -10,15 +10,17 @@ Typical use::
     tb = sim.robot("tb0")
 """
 
-from macmujoco.sim.compose import WALL_NAMES, WorldBuilder, box_model, load_model
-from macmujoco.sim.robots import ROBOT_HANDLES, RobotHandle, TurtleBot
+from macmujoco.sim.compose import ROBOTS, WALL_NAMES, WorldBuilder, box_model, load_model
+from macmujoco.sim.fetch import Fetch
+from macmujoco.sim.robots import RobotHandle, TurtleBot
 from macmujoco.sim.simulation import DEFAULT_CLOCKS, STATE_SPEC, SimState, Simulation, check_clocks
 
 __all__ = [
     "DEFAULT_CLOCKS",
-    "ROBOT_HANDLES",
+    "ROBOTS",
     "STATE_SPEC",
     "WALL_NAMES",
+    "Fetch",
     "RobotHandle",
     "SimState",
     "Simulation",

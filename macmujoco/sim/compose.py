@@ -23,10 +23,13 @@ import numpy as np
 from dm_control import mjcf
 
 from macmujoco.assets import asset_text
+from macmujoco.sim.fetch import Fetch
 from macmujoco.sim.geometry import quat_from_yaw
+from macmujoco.sim.robots import RobotHandle, TurtleBot
+from macmujoco.sim.simulation import Simulation
 
-#: robot kind -> MJCF asset of the robot (other kinds, e.g. "fetch", are added here).
-ROBOT_ASSETS: dict[str, str] = {"turtlebot": "robots/turtlebot.xml"}
+#: robot kind -> robot entity (its class), for ``add_robot(..., kind="fetch")``.
+ROBOTS: dict[str, type[RobotHandle]] = {r.kind: r for r in (TurtleBot, Fetch)}
 
 WALL_NAMES = ("wall_south", "wall_north", "wall_west", "wall_east")
 
@@ -62,7 +65,7 @@ def box_model(name: str, size: tuple[float, float, float], mass: float, *,
 
 @dataclass
 class _Entity:
-    kind: str  # robot kind, or "object"
+    robot: type[RobotHandle] | None  # None: an object
     pose: tuple[float, float, float]
 
 
@@ -151,17 +154,23 @@ class WorldBuilder:
         return root
 
     # ---------------------------------------------------------------- entities
-    def add_robot(self, prefix: str, pose: tuple[float, float, float], kind: str = "turtlebot",
-                  *, free: bool = True) -> mjcf.Element:
-        """Attach a robot of ``kind`` under ``prefix`` (e.g. ``"tb0"``) at pose (x, y, yaw).
+    def add_robot(self, prefix: str, pose: tuple[float, float, float],
+                  kind: str | type[RobotHandle] = TurtleBot, *, free: bool = True
+                  ) -> mjcf.Element:
+        """Attach a robot under ``prefix`` (e.g. ``"tb0"``) at pose (x, y, yaw): ``kind``
+        is its entity class (:class:`~macmujoco.sim.robots.TurtleBot`,
+        :class:`~macmujoco.sim.fetch.Fetch`) or that class's name (:data:`ROBOTS`); the
+        entity's MJCF is attached and ``build()`` gives it its handle.
 
         Returns the attachment frame (a PyMJCF body carrying the free joint; with
         ``free=False`` the base is bolted to the world there, for robots that never
         drive: fewer degrees of freedom, cheaper physics).
         """
-        if kind not in ROBOT_ASSETS:
-            raise KeyError(f"unknown robot kind {kind!r}; valid kinds: {sorted(ROBOT_ASSETS)}")
-        return self._attach(prefix, load_model(ROBOT_ASSETS[kind], prefix), pose, kind, free=free)
+        if isinstance(kind, str):
+            if kind not in ROBOTS:
+                raise KeyError(f"unknown robot kind {kind!r}; valid kinds: {sorted(ROBOTS)}")
+            kind = ROBOTS[kind]
+        return self._attach(prefix, load_model(kind.asset, prefix), pose, kind, free=free)
 
     def add_object(self, prefix: str, model: mjcf.RootElement | str,
                    pose: tuple[float, float, float], *, free: bool = True) -> mjcf.Element:
@@ -172,10 +181,10 @@ class WorldBuilder:
             model = load_model(model, prefix)
         else:
             model.model = prefix
-        return self._attach(prefix, model, pose, "object", free=free)
+        return self._attach(prefix, model, pose, None, free=free)
 
     def _attach(self, prefix: str, model: mjcf.RootElement, pose: tuple[float, float, float],
-                kind: str, free: bool = True) -> mjcf.Element:
+                robot: type[RobotHandle] | None, free: bool = True) -> mjcf.Element:
         if not prefix or "/" in prefix:
             raise ValueError(f"prefix={prefix!r} must be a non-empty name without '/'")
         if prefix in self.entities:
@@ -186,7 +195,7 @@ class WorldBuilder:
         frame.quat = list(quat_from_yaw(yaw))
         if free:
             frame.add("freejoint", name="root")
-        self.entities[prefix] = _Entity(kind, (x, y, yaw))
+        self.entities[prefix] = _Entity(robot, (x, y, yaw))
         return frame
 
     # ----------------------------------------------------------------- compile
@@ -195,19 +204,17 @@ class WorldBuilder:
         xml = self.root.to_xml_string()
         return mujoco.MjModel.from_xml_string(xml, self.root.get_assets())
 
-    def robot_kinds(self) -> dict[str, str]:
-        """prefix -> robot kind of every attached robot."""
-        return {p: e.kind for p, e in self.entities.items() if e.kind != "object"}
+    def robots(self) -> dict[str, type[RobotHandle]]:
+        """prefix -> entity class of every attached robot."""
+        return {p: e.robot for p, e in self.entities.items() if e.robot is not None}
 
-    def build(self, **clocks: Any):
+    def build(self, **clocks: Any) -> Simulation:
         """Compile and return a :class:`~macmujoco.sim.simulation.Simulation`.
 
         Keyword arguments are the clocks: ``physics_timestep``, ``control_period``,
         ``decision_tick`` (seconds).
         """
-        from macmujoco.sim.simulation import Simulation
-
-        return Simulation(self.compile(), robots=self.robot_kinds(),
+        return Simulation(self.compile(), robots=self.robots(),
                           bounds=(0.0, 0.0, self.size[0], self.size[1]), **clocks)
 
 

@@ -1,9 +1,8 @@
 """The Fetch-class mobile manipulator's robot handle (``assets/robots/fetch.xml``).
 
-Importing this module registers the robot kind ``"fetch"`` with the composer
-(:data:`macmujoco.sim.compose.ROBOT_ASSETS`) and the simulation
-(:data:`macmujoco.sim.robots.ROBOT_HANDLES`), so ``builder.add_robot("fetch", pose,
-kind="fetch")`` and ``sim.robot("fetch")`` work.
+Like every robot entity it owns its MJCF (:attr:`Fetch.asset`) and its handles:
+``builder.add_robot("fetch", pose, kind=Fetch)`` (or ``kind="fetch"``, the composer's
+name for it) attaches one, and ``sim.robot("fetch")`` is its handle.
 
 The handle caches addresses once (arm joints, fingers, actuators, finger-pad geoms) so
 commands and state reads on the control hot path are a few array operations. Arm
@@ -34,10 +33,9 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from macmujoco.sim import compose
 from macmujoco.sim.geometry import wrap_angle
 from macmujoco.sim.kinematics import ArmChain, as_vector
-from macmujoco.sim.robots import ROBOT_HANDLES, RobotHandle
+from macmujoco.sim.robots import RobotHandle
 
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
@@ -76,6 +74,7 @@ class Fetch(RobotHandle):
     """
 
     kind = "fetch"
+    asset = "robots/fetch.xml"
     wheel_radius = 0.0613
     wheel_separation = 0.37476
     body_radius = 0.28
@@ -199,11 +198,6 @@ class Fetch(RobotHandle):
         """Distance between the pads' inner faces (m)."""
         a, b = self.finger_q()
         return a + b
-
-    def finger_speed(self) -> float:
-        """Largest finger speed (m/s)."""
-        v = self._qvel_all
-        return max(abs(float(v[self.finger_dof_adr[0]])), abs(float(v[self.finger_dof_adr[1]])))
 
     def torso_height(self) -> float:
         """Torso lift (m, 0 .. 0.386)."""
@@ -368,7 +362,3 @@ def top_down_quat(yaw: float) -> np.ndarray:
     q = np.empty(4)
     mujoco.mju_mat2Quat(q, mat.reshape(9))
     return q
-
-
-compose.ROBOT_ASSETS.setdefault("fetch", "robots/fetch.xml")
-ROBOT_HANDLES.setdefault("fetch", Fetch)

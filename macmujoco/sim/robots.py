@@ -20,7 +20,10 @@ if TYPE_CHECKING:
 
 
 class RobotHandle:
-    """Base class of robot handles: pose of the free joint and contact queries.
+    """Base class of robot entities: a robot owns its MJCF (:attr:`asset`, attached by
+    :meth:`WorldBuilder.add_robot <macmujoco.sim.compose.WorldBuilder.add_robot>`) and,
+    once the world is compiled, its handles into the model: pose of the free joint,
+    contact queries, and in subclasses its sensors and actuators.
 
     ``prefix`` is the robot's name prefix without the slash (``"tb0"``). A robot attached
     without a free joint (``WorldBuilder.add_robot(..., free=False)``) has a fixed base
@@ -28,7 +31,10 @@ class RobotHandle:
     :meth:`set_pose` raises a ValueError.
     """
 
+    #: the robot's name in scenes and messages
     kind = "robot"
+    #: its MJCF asset (a path under ``assets/``)
+    asset = ""
 
     def __init__(self, sim: Simulation, prefix: str) -> None:
         self.sim = sim
@@ -165,6 +171,7 @@ class TurtleBot(RobotHandle):
     """
 
     kind = "turtlebot"
+    asset = "robots/turtlebot.xml"
     #: wheel radius (m) and separation (m): must match the MJCF.
     wheel_radius = 0.035
     wheel_separation = 0.23
@@ -192,7 +199,6 @@ class TurtleBot(RobotHandle):
         self._s_wheel_vel = (sens["wheel_left_vel"], sens["wheel_right_vel"])
         self._s_range = (sens["range_left"], sens["range_center"], sens["range_right"])
         self._s_gyro = sens["gyro"] + 2
-        self._basket_site = idx.id("site", f"{prefix}/basket")
         self.wheel_geoms = frozenset(idx.id("geom", f"{prefix}/wheel_{s}") for s in ("left", "right"))
         self._ctrl = sim.data.ctrl
         self._sensordata = sim.data.sensordata
@@ -265,22 +271,11 @@ class TurtleBot(RobotHandle):
         s = self._sensordata
         return float(s[self._s_wheel_vel[0]]), float(s[self._s_wheel_vel[1]])
 
-    def odometry_twist(self) -> tuple[float, float]:
-        """(forward speed m/s, yaw rate rad/s) from the wheel speeds."""
-        wl, wr = self.wheel_speeds()
-        r = self.wheel_radius
-        return 0.5 * r * (wl + wr), r * (wr - wl) / self.wheel_separation
-
     # ---------------------------------------------------------------- basket
     #: inner half-width of the basket (m), floor top and rim height above the floor (m).
     basket_half_width = 0.092
     basket_floor_z = 0.223
     basket_rim_z = 0.273
-
-    def basket_position(self) -> tuple[float, float, float]:
-        """World position (m) of the basket's centre, 12 mm above its floor."""
-        x, y, z = self.sim.data.site_xpos[self._basket_site].tolist()
-        return x, y, z
 
     def in_basket(self, point: tuple[float, float, float]) -> bool:
         """Whether a world point (e.g. a tool's centre of mass, m) lies inside the basket:
@@ -296,7 +291,3 @@ class TurtleBot(RobotHandle):
     def gyro_z(self) -> float:
         """Yaw rate from the gyro (rad/s)."""
         return float(self._sensordata[self._s_gyro])
-
-
-#: robot kind -> handle class (a Fetch handle is registered here by its module).
-ROBOT_HANDLES: dict[str, type[RobotHandle]] = {"turtlebot": TurtleBot}

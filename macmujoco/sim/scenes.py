@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from macmujoco.checks import check_vector
 from macmujoco.sim.compose import WorldBuilder
 from macmujoco.sim.simulation import Simulation
 
@@ -75,7 +76,6 @@ def empty_scene(seed: int = 0, start: Sequence[float] | str | None = None) -> Co
                 raise ValueError(f"start={start!r}: give x,y,yaw or 'random'")
             x, y = (float(v) for v in rng.uniform(0.5, EMPTY_SIZE[0] - 0.5, 2))
             start = (x, y, float(rng.uniform(-math.pi, math.pi)))
-        from macmujoco.controllers.base import check_vector
 
         x, y, yaw = check_vector("start", start, 3, "x m, y m, yaw rad")
         if not sim.in_bounds(x, y, 0.2):

@@ -33,8 +33,8 @@ the finiteness of ``qacc`` are checked; any problem raises
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
-from typing import Protocol
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -42,13 +42,18 @@ import numpy as np
 from macmujoco.errors import SimulationInstabilityError
 from macmujoco.sim.geometry import quat_from_yaw, yaw_from_quat
 from macmujoco.sim.names import ModelIndex
-from macmujoco.sim.robots import ROBOT_HANDLES, RobotHandle
 
 #: default clocks (s), see the module docstring.
 DEFAULT_CLOCKS = {"physics_timestep": 0.01, "control_period": 0.1, "decision_tick": 1.0}
 #: the state saved by get_state: everything mj_step depends on (bitwise restore).
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 _WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(mujoco.mjtWarning.mjNWARNING.value)]
+
+
+#: a robot entity class as the simulation sees it: called as ``robot(sim, prefix)`` it
+#: returns the robot's handle (:class:`~macmujoco.sim.robots.RobotHandle`), which
+#: binds the robot's part of the compiled model (the simulation imports no robot).
+RobotFactory = Callable[["Simulation", str], Any]
 
 
 class Steppable(Protocol):
@@ -86,7 +91,8 @@ class Simulation:
     ----------
     model: the compiled ``mujoco.MjModel`` (its ``opt.timestep`` is overwritten).
     physics_timestep, control_period, decision_tick: the clocks (s); see the module doc.
-    robots: prefix -> robot kind (``{"tb0": "turtlebot"}``); handles in :attr:`robots`.
+    robots: prefix -> robot entity class (``{"tb0": TurtleBot}``); each is given its
+        handles into this simulation, in :attr:`robots`.
     bounds: arena interior (x_min, y_min, x_max, y_max) in metres, used to validate goals.
 
     Raises ValueError when a clock is not positive or not a whole multiple of the
@@ -96,7 +102,7 @@ class Simulation:
     def __init__(self, model: mujoco.MjModel, *, physics_timestep: float = DEFAULT_CLOCKS["physics_timestep"],
                  control_period: float = DEFAULT_CLOCKS["control_period"],
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
-                 robots: dict[str, str] | None = None,
+                 robots: Mapping[str, RobotFactory] | None = None,
                  bounds: tuple[float, float, float, float] | None = None) -> None:
         k, n = check_clocks(physics_timestep, control_period, decision_tick)
         self.physics_timestep = float(physics_timestep)
@@ -116,11 +122,9 @@ class Simulation:
         self._warn = self.data.warning.number  # live view of the warning counters
         self._no_warn = bytes(self._warn.nbytes)
         self._qacc = self.data.qacc
-        self.robots: dict[str, RobotHandle] = {}
-        for prefix, kind in (robots or {}).items():
-            if kind not in ROBOT_HANDLES:
-                raise KeyError(f"unknown robot kind {kind!r}; valid kinds: {sorted(ROBOT_HANDLES)}")
-            self.robots[prefix] = ROBOT_HANDLES[kind](self, prefix)
+        self.robots: dict[str, Any] = {}
+        for prefix, robot in (robots or {}).items():
+            self.robots[prefix] = robot(self, prefix)
         self.wall_geoms = frozenset(
             self.index.id("geom", n) for n in ("wall_south", "wall_north", "wall_west", "wall_east")
             if self.index.has("geom", n))
@@ -138,7 +142,7 @@ class Simulation:
         """Simulated time (s) since reset."""
         return float(self.data.time)
 
-    def robot(self, prefix: str) -> RobotHandle:
+    def robot(self, prefix: str) -> Any:
         """The handle of robot ``prefix`` (``"tb0"``)."""
         try:
             return self.robots[prefix]

@@ -91,6 +91,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from macmujoco.checks import check_choice, check_int_range
 from macmujoco.controllers.base import Controller
 from macmujoco.controllers.mobile import Stay
 from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
@@ -117,7 +118,7 @@ from macmujoco.domains.box_pushing.spec import (
     TEAMMATE,
     TICK_REWARD,
 )
-from macmujoco.envs.base import MacroEnv, check_choice, check_int_range
+from macmujoco.envs.base import MacroEnv
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.geometry import yaw_from_quat
 from macmujoco.status import Status

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from macmujoco.envs.base import check_int_range
+from macmujoco.checks import check_int_range
 from macmujoco.status import Status
 
 MACRO_ACTIONS = (

@@ -88,6 +88,7 @@ import numpy as np
 
 from macmujoco.abstract.canvas import GRID, RED, ROBOT_COLORS, Canvas
 from macmujoco.abstract.uniforms import Uniforms
+from macmujoco.checks import check_int_range
 from macmujoco.domains.capture_target.spec import (
     _DX,
     _DY,
@@ -107,7 +108,7 @@ from macmujoco.domains.capture_target.spec import (
     obs_high,
     obs_scale,
 )
-from macmujoco.envs.base import MacroEnv, check_int_range
+from macmujoco.envs.base import MacroEnv
 
 
 class AbstractCaptureTargetEnv(MacroEnv):

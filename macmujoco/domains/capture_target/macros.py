@@ -28,7 +28,7 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from macmujoco.controllers.base import check_positive
+from macmujoco.checks import check_positive
 from macmujoco.controllers.mobile import GoToPose, MobileController
 from macmujoco.sim.geometry import wrap_angle
 from macmujoco.status import Status

@@ -96,6 +96,7 @@ import math
 
 import numpy as np
 
+from macmujoco.checks import check_int_range
 from macmujoco.controllers.mobile import Stay
 from macmujoco.domains.capture_target.macros import CellStep, ChaseTarget
 from macmujoco.domains.capture_target.scene import (
@@ -114,7 +115,7 @@ from macmujoco.domains.capture_target.spec import (
     obs_high,
     obs_scale,
 )
-from macmujoco.envs.base import MacroEnv, check_int_range
+from macmujoco.envs.base import MacroEnv
 from macmujoco.sim.robots import TurtleBot
 from macmujoco.status import Status
 

@@ -187,11 +187,5 @@ class TargetDriver:
         self._from, self._to, self._t0, self._settled = state
 
 
-def puck_speed(sim: Simulation, driver: TargetDriver) -> float:
-    """Planar speed (m/s) of the puck (for tests)."""
-    d = sim.data
-    return math.hypot(float(d.qvel[driver.qvel_x]), float(d.qvel[driver.qvel_y]))
-
-
 __all__ = ["CELL", "PUCK_RADIUS", "ROBOT_PREFIXES", "TargetDriver", "build_world",
            "cell_centre", "cell_of", "target_model"]

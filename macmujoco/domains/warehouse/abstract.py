@@ -80,6 +80,7 @@ import math
 import numpy as np
 
 from macmujoco.abstract.canvas import BLACK, RED, ROBOT_COLORS, Canvas
+from macmujoco.checks import check_choice
 from macmujoco.domains.warehouse.spec import (
     _F,
     _FETCH_OBS,
@@ -125,7 +126,7 @@ from macmujoco.domains.warehouse.spec import (
     WS,
     turtlebot_obs_index,
 )
-from macmujoco.envs.base import MacroEnv, check_choice
+from macmujoco.envs.base import MacroEnv
 
 
 class AbstractWarehouseEnv(MacroEnv):

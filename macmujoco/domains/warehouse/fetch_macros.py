@@ -26,8 +26,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from macmujoco.checks import check_positive
 from macmujoco.controllers.arm import Grasp, GraspObject, PickPlace, Place, ReachPose
-from macmujoco.controllers.base import Controller, check_positive
+from macmujoco.controllers.base import Controller
 from macmujoco.sim.fetch import top_down_quat
 from macmujoco.sim.geometry import vec_norm
 from macmujoco.status import Status

@@ -76,6 +76,7 @@ from typing import Any
 
 import numpy as np
 
+from macmujoco.checks import check_choice
 from macmujoco.controllers.base import Controller
 from macmujoco.domains.warehouse.fetch_macros import Hold, PassTool, SearchTool
 from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
@@ -123,7 +124,7 @@ from macmujoco.domains.warehouse.spec import (
     turtlebot_obs_index,
 )
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive
-from macmujoco.envs.base import MacroEnv, check_choice
+from macmujoco.envs.base import MacroEnv
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.fetch import Fetch
 from macmujoco.status import Status

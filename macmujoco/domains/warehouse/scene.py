@@ -34,9 +34,10 @@ from dataclasses import dataclass
 
 from dm_control import mjcf
 
-import macmujoco.sim.fetch  # noqa: F401  (registers the "fetch" robot kind)
 from macmujoco.domains.warehouse.tool_table import TABLE_HEIGHT, TOOLS, table_model
 from macmujoco.sim.compose import WorldBuilder, load_model
+from macmujoco.sim.fetch import Fetch
+from macmujoco.sim.robots import TurtleBot
 
 ROOM = (7.0, 5.0)
 PARTITION_X = 3.5
@@ -167,7 +168,7 @@ def _add_fixed_fetch(builder: WorldBuilder) -> None:
     are out of collision. A parked free base cost 6 degrees of freedom, the weld's 6
     constraint rows and 4 floor contacts in every physics step: ~20% of ``mj_step``
     (``python -m eval.bench.sim --env WarehouseToolDelivery-v0``)."""
-    builder.add_robot(FETCH_PREFIX, FETCH_POSE, kind="fetch", free=False)
+    builder.add_robot(FETCH_PREFIX, FETCH_POSE, kind=Fetch, free=False)
     root = builder.root
     root.find("equality", f"{FETCH_PREFIX}/parking_brake").remove()
     for g in FETCH_FLOOR_GEOMS:
@@ -206,7 +207,7 @@ def build_scene() -> WorldBuilder:
         # the weld grips the tool's own (massive) body, not the massless attachment frame
         tool_bodies.append(model.find("body", "tool"))
     for prefix, pose in zip(TURTLEBOT_PREFIXES, TURTLEBOT_STARTS):
-        builder.add_robot(prefix, pose, kind="turtlebot")
+        builder.add_robot(prefix, pose, kind=TurtleBot)
     builder.add_object("bench", _bench_model(), (0.0, 0.0, 0.0), free=False)
     human = _add_human(root)
     # the human's grip: one weld per tool from the hand, off until the hand touches the

@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 from dm_control import mjcf
 
-import macmujoco.sim.fetch  # noqa: F401  (registers the "fetch" robot kind)
-from macmujoco.controllers.base import check_vector
+from macmujoco.checks import check_vector
 from macmujoco.sim.compose import WorldBuilder
+from macmujoco.sim.fetch import Fetch
+from macmujoco.sim.robots import TurtleBot
 
 #: tool name -> (MJCF asset, height of its origin above the surface it rests on, m).
 TOOLS: dict[str, tuple[str, float]] = {
@@ -70,12 +71,6 @@ class ToolStation:
     pass_spots: tuple[tuple[float, float, float], ...]
     table_height: float
     table: str
-
-    def to_world(self, x: float, y: float) -> tuple[float, float]:
-        """A station-frame point (m) in world coordinates."""
-        fx, fy, fyaw = self.fetch_pose
-        c, s = math.cos(fyaw), math.sin(fyaw)
-        return fx + c * x - s * y, fy + s * x + c * y
 
     def rest_height(self, tool_index: int) -> float:
         """Height (m) of tool ``tool_index``'s origin when it lies on the table."""
@@ -147,7 +142,7 @@ def add_tool_station(builder: WorldBuilder, fetch_pose: tuple[float, float, floa
     # grip under 2-10 N of load; elliptic + impratio 10 held 40 N with ~1 mm of creep.
     builder.root.option.cone = "elliptic"
     builder.root.option.impratio = 10.0
-    builder.add_robot(fetch, (x, y, yaw), kind="fetch")
+    builder.add_robot(fetch, (x, y, yaw), kind=Fetch)
     builder.add_object(table, table_model(table), (x, y, yaw), free=False)
     c, s = math.cos(yaw), math.sin(yaw)
 
@@ -177,7 +172,7 @@ def table_scene(tool: str = "hammer", *, with_turtlebot: bool = True,
     station = add_tool_station(builder, (0.8, 1.5, 0.0), tools=(tool,), storage_index=(1,))
     if with_turtlebot:
         px, py, pyaw = station.pass_spots[0]
-        builder.add_robot("tb0", (px, py, pyaw), kind="turtlebot")
+        builder.add_robot("tb0", (px, py, pyaw), kind=TurtleBot)
     sim = builder.build(**clocks)
     return sim, station
 
@@ -215,7 +210,7 @@ def _controller_scene(tool: str, seed: int, start: Any) -> Any:
     builder = WorldBuilder(size=(3.0, 3.0), name="table_scene")
     station = add_tool_station(builder, fetch_pose, tools=(tool,), storage_index=(1,))
     px, py, pyaw = station.pass_spots[0]
-    builder.add_robot("tb0", (px, py, pyaw), kind="turtlebot")
+    builder.add_robot("tb0", (px, py, pyaw), kind=TurtleBot)
     sim = builder.build()
     rng = sim.reset(seed)
     jitter_tools(sim, station, rng)

@@ -27,7 +27,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
-from macmujoco.controllers.base import check_positive
+from macmujoco.checks import check_positive
 from macmujoco.controllers.mobile import MobileController
 from macmujoco.domains.warehouse.scene import LANES, TABLE_SPOTS
 from macmujoco.sim.geometry import wrap_angle
