@@ -13,8 +13,8 @@ from __future__ import annotations
 from typing import Any
 
 from macmujoco.domains import DOMAINS
+from macmujoco.envs.policy import Policy, RandomPolicy, default_policy
 from macmujoco.envs.spec import load
-from macmujoco.policies.base import Policy, RandomPolicy, default_policy
 from macmujoco.policies.episode import EpisodeResult, discounted_return, run_episode
 
 __all__ = ["POLICIES", "EpisodeResult", "Policy", "RandomPolicy", "default_policy",

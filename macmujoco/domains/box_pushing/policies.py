@@ -38,7 +38,7 @@ import numpy as np
 
 from macmujoco.domains.box_pushing.abstract import AbstractBoxPushingEnv
 from macmujoco.domains.box_pushing.spec import EAST, NORTH, WEST, layout
-from macmujoco.policies.base import Policy
+from macmujoco.envs.policy import Policy
 
 _MOVE_TO_SMALL = (0, 1)
 _MOVE_TO_BIG = (2, 3)

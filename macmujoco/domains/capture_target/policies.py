@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from macmujoco.domains.capture_target.spec import STAY, greedy_moves, obs_scale
-from macmujoco.policies.base import Policy
+from macmujoco.envs.policy import Policy
 
 MOVE_TO_TARGET = 0
 

@@ -47,7 +47,7 @@ from macmujoco.domains.warehouse.spec import (
     SEARCH_2,
     WAIT_T,
 )
-from macmujoco.policies.base import Policy
+from macmujoco.envs.policy import Policy
 
 FETCH_PLAN = (SEARCH_0, PASS_1, SEARCH_1, PASS_0, SEARCH_2, PASS_1)
 

@@ -1,5 +1,6 @@
-"""The policy interface (see :mod:`macmujoco.policies`): the base class of every
-scripted policy and the uniform random policy, below the domains that subclass it."""
+"""The policy interface: the base class of every scripted policy (each domain's
+``policies`` module subclasses it) and the uniform random policy. Create policies with
+:func:`macmujoco.policies.make_policy`."""
 
 from __future__ import annotations
 
