@@ -91,7 +91,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from macmujoco.checks import check_choice, check_int_range
+from macmujoco.checks import check_choice
 from macmujoco.controllers.base import Controller
 from macmujoco.controllers.mobile import Stay
 from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
@@ -118,30 +118,19 @@ from macmujoco.domains.box_pushing.spec import (
     TEAMMATE,
     TICK_REWARD,
 )
-from macmujoco.envs.base import MacroEnv
+from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.geometry import yaw_from_quat
 from macmujoco.status import Status
 
 OBSERVATIONS = ("paper", "rich")
-CAMERAS = ("overview", "perspective")
 #: how far ahead (in cells, from the robot's centre) a ray hit counts as "in front"
 FRONT_REACH = 1.2
 _MACRO_MOVE, _PUSH, _LEFT, _RIGHT, _STAY = (0, 1, 2, 3), 4, 5, 6, 7
 _P_FORWARD, _P_LEFT, _P_RIGHT, _P_STAY = 0, 1, 2, 3
 
 
-def _check_render_size(size: Any) -> tuple[int, int]:
-    from macmujoco.render import check_size
-
-    try:
-        w, h = size
-    except (TypeError, ValueError):
-        raise ValueError(f"render_size={size!r} must be (width, height) in pixels") from None
-    return check_size(w, h)
-
-
-class BoxPushingEnv(MacroEnv):
+class BoxPushingEnv(MujocoMacroEnv):
     """Box Pushing on a physical grid (see the module docstring).
 
     Args:
@@ -162,7 +151,6 @@ class BoxPushingEnv(MacroEnv):
     """
 
     env_id = "BoxPushing-v0"
-    backend = "mujoco"
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "name": "box_pushing_mujoco_v0"}
 
     def __init__(self, grid_size: int = 10, actions: str = "macro", horizon: int = 100,
@@ -174,33 +162,24 @@ class BoxPushingEnv(MacroEnv):
                  render_size: tuple[int, int] = (480, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1) -> None:
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         render_size=render_size, camera=camera, overlay=overlay,
+                         frame_callback=frame_callback, frame_every=frame_every)
         check_choice("observation", observation, OBSERVATIONS)
-        check_choice("camera", camera, CAMERAS)
-        if frame_callback is not None and not callable(frame_callback):
-            raise ValueError(f"frame_callback={frame_callback!r} must be callable(env) or None")
-        self.frame_every = check_int_range("frame_every", frame_every, 1, 10**6)
-        self.render_size = _check_render_size(render_size)
-        self.camera = camera
-        self.overlay = bool(overlay)
         self.observation_kind = observation
         self.spec = scene_spec(grid_size, cell_size)
         self.grid = self.spec.grid
         self.grid_size = self.grid.n
         self.layout = self.spec.layout
-        self.sim = build_scene(self.spec).build(physics_timestep=physics_timestep,
-                                                control_period=control_period,
-                                                decision_tick=decision_tick)
+        self._use_simulation(build_scene(self.spec).build(physics_timestep=physics_timestep,
+                                                          control_period=control_period,
+                                                          decision_tick=decision_tick))
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         obs_dim = 5 if observation == "paper" else 9
         self._setup([list(names), list(names)], [obs_dim, obs_dim], 18)
         self._primitive = actions == "primitive"
         self._index_scene()
-        self._renderer = None
-        self._frame_callback = frame_callback
-        if frame_callback is not None:
-            self.sim.control_hooks.append(self._frame_hook)
         self._ctrl: list[Controller | None] = [None, None]
         self._world_reset(np.random.default_rng(0))
 
@@ -340,7 +319,6 @@ class BoxPushingEnv(MacroEnv):
         self._np_random = rng
         self.sim.reset()
         self._ctrl = [None, None]
-        self._frame_count = 0
 
     def _new_controller(self, i: int, a: int) -> Controller:
         robot, tick = self.robots[i], self.sim.decision_tick
@@ -383,7 +361,6 @@ class BoxPushingEnv(MacroEnv):
         for i, a in enumerate(chosen):
             if a is not None:
                 ctrl[i] = self._new_controller(i, a).start(self.sim)
-        self._frame_count = 0
         self.sim.run_tick(ctrl)
         reward = TICK_REWARD
         for i, c in enumerate(ctrl):
@@ -466,28 +443,3 @@ class BoxPushingEnv(MacroEnv):
             s[12 + 2 * k] = x / side
             s[13 + 2 * k] = y / side
         return s
-
-    # ---------------------------------------------------------------- render
-    def _frame_hook(self, sim: Any) -> None:
-        self._frame_count += 1
-        if self._frame_count % self.frame_every == 0:
-            self._frame_callback(self)
-
-    def _render_frame(self) -> np.ndarray:
-        if self._renderer is None:
-            from macmujoco.render import OffscreenRenderer
-
-            w, h = self.render_size
-            self._renderer = OffscreenRenderer(self.sim.model, w, h, camera=self.camera)
-        frame = self._renderer.render(self.sim.data)
-        if self.overlay:
-            from macmujoco.render.overlay import agent_labels, draw_overlay
-
-            frame = draw_overlay(frame, agent_labels(self, self._infos()), tick=self.tick,
-                                 episode_return=self.episode_return)
-        return frame
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

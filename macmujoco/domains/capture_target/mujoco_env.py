@@ -93,6 +93,8 @@ cells, divided by the same scale.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +117,7 @@ from macmujoco.domains.capture_target.spec import (
     obs_high,
     obs_scale,
 )
-from macmujoco.envs.base import MacroEnv
+from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.sim.robots import TurtleBot
 from macmujoco.status import Status
 
@@ -131,8 +133,6 @@ _DY = (1, -1, 0, 0, 0)
 _SIDEWAYS = ((2, 3), (2, 3), (0, 1), (0, 1), (4, 4))
 _MACRO_STAY = 1  # macro 0 is Move_to_Target
 _STAY = 4
-#: cameras of the arena that render() may use
-CAMERAS = ("overview", "perspective")
 _S, _F, _R, _T = Status.SUCCEEDED, Status.FAILED, Status.RUNNING, Status.TIMED_OUT
 
 
@@ -150,16 +150,6 @@ def _check_length(name: str, value: float, lo: float, hi: float) -> float:
     return float(value)
 
 
-def _check_render_size(size: tuple[int, int]) -> tuple[int, int]:
-    from macmujoco.render.renderer import check_size
-
-    try:
-        width, height = size
-    except (TypeError, ValueError):
-        raise ValueError(f"render_size={size!r} must be (width, height) in pixels") from None
-    return check_size(width, height)
-
-
 def _segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float
                       ) -> float:
     """Distance (m) from point P to the segment A-B."""
@@ -169,7 +159,7 @@ def _segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by:
     return math.hypot(ax + t * sx - px, ay + t * sy - py)
 
 
-class CaptureTargetEnv(MacroEnv):
+class CaptureTargetEnv(MujocoMacroEnv):
     """Capture Target with MuJoCo physics (see the module docstring).
 
     Args:
@@ -186,26 +176,27 @@ class CaptureTargetEnv(MacroEnv):
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: (width, height) px of rendered frames.
         camera: camera of rendered frames, ``"overview"`` (top-down) or ``"perspective"``.
+        overlay, frame_callback, frame_every: see
+            :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
     """
 
     env_id = "CaptureTarget-v0"
-    backend = "mujoco"
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4, "name": "capture_target_v0"}
 
     def __init__(self, grid_size: int = 10, actions: str = "macro", horizon: int = 60,
                  flicker: float = 0.3, noise: float = 0.1, capture_radius: float = CAPTURE_RADIUS,
                  physics_timestep: float = 0.01, control_period: float = 0.1,
                  decision_tick: float = 1.0, render_mode: str | None = None,
-                 render_size: tuple[int, int] = (640, 480), camera: str = "overview") -> None:
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+                 render_size: tuple[int, int] = (640, 480), camera: str = "overview",
+                 overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
+                 frame_every: int = 1) -> None:
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         render_size=render_size, camera=camera, overlay=overlay,
+                         frame_callback=frame_callback, frame_every=frame_every)
         self.grid_size = n = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
         self.flicker = _check_probability("flicker", flicker)
         self.noise = _check_probability("noise", noise)
         self.capture_radius = _check_length("capture_radius", capture_radius, 0.3, 0.5)
-        self.render_size = _check_render_size(render_size)
-        if camera not in CAMERAS:
-            raise ValueError(f"camera={camera!r} is not allowed; choose one of {list(CAMERAS)}")
-        self.camera = camera
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         #: divisor of the observed coordinates (N macro, (N - 1) / 2 primitive)
@@ -214,8 +205,9 @@ class CaptureTargetEnv(MacroEnv):
                     obs_high=obs_high(actions))
         self._primitive = actions == "primitive"
         world = build_world(n, render_size=self.render_size)
-        self.sim = world.build(physics_timestep=physics_timestep,
-                               control_period=control_period, decision_tick=decision_tick)
+        self._use_simulation(world.build(physics_timestep=physics_timestep,
+                                         control_period=control_period,
+                                         decision_tick=decision_tick))
         self.robots = [self.sim.robot(p) for p in ROBOT_PREFIXES]
         self.target = TargetDriver(self.sim)
         # one Stay and one cell-move controller per robot, re-armed by start() for every
@@ -226,7 +218,6 @@ class CaptureTargetEnv(MacroEnv):
         #: longest Move_to_Target (s): the episode's length (it is not cut short on its
         #: own: it ends on arrival, when blocked, or with the episode)
         self.chase_duration = self.horizon * self.sim.decision_tick
-        self._renderer = None
         self._world_reset(np.random.default_rng(0))
 
     # ------------------------------------------------------------- world state
@@ -454,17 +445,3 @@ class CaptureTargetEnv(MacroEnv):
             self._set(i, True, _F, "the target was never seen")
         else:
             self._set(i, True, _S, "already at the last seen target cell")
-
-    # ---------------------------------------------------------------- render
-    def _render_frame(self) -> np.ndarray:
-        if self._renderer is None:
-            from macmujoco.render.renderer import OffscreenRenderer
-
-            w, h = self.render_size
-            self._renderer = OffscreenRenderer(self.sim.model, w, h)
-        return self._renderer.render(self.sim.data, self.camera)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

@@ -72,6 +72,7 @@ macro-action and status, the tick and the return.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -124,12 +125,12 @@ from macmujoco.domains.warehouse.spec import (
     turtlebot_obs_index,
 )
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive
-from macmujoco.envs.base import MacroEnv
+from macmujoco.envs.mujoco_env import MujocoMacroEnv
+from macmujoco.render.overlay import progress_bar
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.fetch import Fetch
 from macmujoco.status import Status
 
-CAMERAS = ("overview", "perspective")
 #: a robot counts as at a spot within this distance (m) and below this speed (m/s)
 #: (so driving through a spot is not being there); the human and the Fetch's hand-over
 #: need it standing (below STILL_SPEED m/s).
@@ -150,7 +151,7 @@ TOOL_JITTER = (0.01, 0.08)
 TABLE_STATION = (-0.45, 0.45, 0.36, 0.86)
 
 
-class WarehouseEnv(MacroEnv):
+class WarehouseEnv(MujocoMacroEnv):
     """Warehouse Tool Delivery in physics (see the module docstring).
 
     Args:
@@ -162,12 +163,12 @@ class WarehouseEnv(MacroEnv):
         render_size: (width, height) of rendered frames (px).
         camera: ``"overview"`` (top-down) or ``"perspective"``.
         overlay: draw agent labels, tick and return (the progress bar is always drawn).
+        frame_callback, frame_every: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
         search_scan: seconds the Fetch scans with its head before picking a tool.
         arm_speed: fraction of the arm's joint velocity/acceleration limits (0, 1].
     """
 
     env_id = "WarehouseToolDelivery-v0"
-    backend = "mujoco"
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4,
                 "name": "warehouse_tool_delivery_mujoco_v0"}
 
@@ -178,9 +179,12 @@ class WarehouseEnv(MacroEnv):
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, search_scan: float = 2.5,
-                 arm_speed: float = 1.0) -> None:
+                 arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
+                 frame_every: int = 1) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         render_size=render_size, camera=camera, overlay=overlay,
+                         frame_callback=frame_callback, frame_every=frame_every)
         if isinstance(turtlebot_speed, bool) or not isinstance(
                 turtlebot_speed, (int, float, np.floating, np.integer)) \
                 or not 0.0 < float(turtlebot_speed) <= 0.9:
@@ -189,22 +193,12 @@ class WarehouseEnv(MacroEnv):
         for name, v, hi in (("search_scan", search_scan, 10.0), ("arm_speed", arm_speed, 1.0)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < v <= hi:
                 raise ValueError(f"{name}={v!r} must be a number in (0, {hi:g}]")
-        check_choice("camera", camera, CAMERAS)
-        from macmujoco.render import check_size
-
-        try:
-            w, h = render_size
-        except (TypeError, ValueError):
-            raise ValueError(f"render_size={render_size!r} must be (width, height) in pixels") from None
-        self.render_size = check_size(w, h)
-        self.camera = camera
-        self.overlay = bool(overlay)
         self.turtlebot_speed = float(turtlebot_speed)
         self.search_scan = float(search_scan)
         self.arm_speed = float(arm_speed)
-        self.sim = build_scene().build(physics_timestep=physics_timestep,
-                                       control_period=control_period,
-                                       decision_tick=decision_tick)
+        self._use_simulation(build_scene().build(physics_timestep=physics_timestep,
+                                                 control_period=control_period,
+                                                 decision_tick=decision_tick))
         self.layout = layout()
         self.possible_agents = ["turtlebot_0", "turtlebot_1", "fetch"]
         self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)],
@@ -212,8 +206,7 @@ class WarehouseEnv(MacroEnv):
         self._index_scene()
         self.human = Human(self.sim)
         self.human.offers = self._offer
-        self.sim.control_hooks.append(self.human.control)
-        self._renderer = None
+        self.sim.control_hooks.insert(0, self.human.control)  # before any frame hook
         self._ctrl: list[Controller | None] = [None, None, None]
         self._world_reset(np.random.default_rng(0))
 
@@ -550,25 +543,10 @@ class WarehouseEnv(MacroEnv):
         return s
 
     # ---------------------------------------------------------------- render
-    def _render_frame(self) -> np.ndarray:
-        if self._renderer is None:
-            from macmujoco.render import OffscreenRenderer
-
-            w, h = self.render_size
-            self._renderer = OffscreenRenderer(self.sim.model, w, h, camera=self.camera)
-        frame = self._renderer.render(self.sim.data).copy()
-        from macmujoco.render.overlay import agent_labels, draw_overlay, progress_bar
-
-        if self.overlay:
-            frame = draw_overlay(frame, agent_labels(self, self._infos()), tick=self.tick,
-                                 episode_return=self.episode_return, copy=False)
+    def _decorate(self, frame: np.ndarray) -> np.ndarray:
+        """The human's progress bar, on every frame."""
         done, frac = self.human.progress()
         progress_bar(frame, done, frac, HUMAN_STEPS,
                      label=f"human step {self.human.step + 1}/{HUMAN_STEPS}, "
                            f"tools {self.human.received}/{N_TOOLS}")
         return frame
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
