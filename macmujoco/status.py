@@ -1,8 +1,10 @@
-"""Termination status of a macro-action (shared by controllers and environments)."""
+"""Termination status of a macro-action and the outcome a controller reports (shared by
+controllers and environments)."""
 
 from __future__ import annotations
 
 from enum import Enum
+from typing import NamedTuple
 
 
 class Status(str, Enum):
@@ -17,3 +19,19 @@ class Status(str, Enum):
     @property
     def done(self) -> bool:
         return self in (Status.SUCCEEDED, Status.FAILED, Status.TIMED_OUT)
+
+
+class Outcome(NamedTuple):
+    """How a macro-action stands, as its controller reports it (the value of
+    ``Controller.update``, ``poll`` and ``interrupt``, and of ``Simulation.run_tick`` per
+    controller): the environment reads this, never the controller's internals."""
+
+    status: Status
+    #: why, in words (``infos[agent]["mac_reason"]``)
+    reason: str
+    #: whether it ended in a way the task penalises (Box Pushing: a hit)
+    penalty: bool = False
+
+    @property
+    def done(self) -> bool:
+        return self.status.done

@@ -7,7 +7,7 @@ A :class:`Controller` drives one robot towards one goal. Life cycle::
     while not c.done:               # normally Simulation.run_tick(controllers)
         c.update(sim)               # check termination, else write wheel commands
         sim.step_control()
-    c.status, c.reason              # SUCCEEDED / FAILED / TIMED_OUT and why
+    c.outcome                       # Outcome(SUCCEEDED / FAILED / TIMED_OUT, why)
 
 ``update`` is called once per control period with the simulation; it first decides
 whether the macro-action has ended, *from the simulated state* (poses, contacts,
@@ -15,6 +15,12 @@ rangefinders, elapsed simulated time), and otherwise writes only its own robot's
 actuator commands. ``poll`` does the termination check alone (the simulation calls it
 at the end of each decision tick). When a controller ends it stops its robot (zero
 wheel speed for a mobile base) and never writes again.
+
+Both return the controller's :class:`~macmujoco.status.Outcome` (status, reason,
+penalty), as :meth:`Simulation.run_tick` does for each controller at the tick's end:
+that value is all an environment learns of a macro-action. An environment that must end
+one early (the tick of a one-tick action is over, the task is solved) calls
+:meth:`Controller.interrupt` with the cause, and is answered with the outcome.
 
 Every controller has a maximum duration ``max_duration`` (simulated seconds): when it
 is reached the controller ends TIMED_OUT, so none runs forever.
@@ -32,7 +38,7 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from macmujoco.checks import check_positive
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 if TYPE_CHECKING:
     from macmujoco.sim.robots import RobotHandle
@@ -71,6 +77,8 @@ class Controller:
         self.end_time = math.nan
         self.start_pose: tuple[float, float, float] = (math.nan, math.nan, math.nan)
         self.updates = 0
+        #: whether it ended in a way the task penalises (set by a subclass before it ends)
+        self.penalty = False
         self._deadline = math.inf
 
     # --------------------------------------------------------------- protocol
@@ -92,27 +100,45 @@ class Controller:
         self._begin(sim)
         return self
 
-    def update(self, sim: Simulation) -> Status:
+    @property
+    def outcome(self) -> Outcome:
+        """How it stands: status, reason and whether the task penalises it."""
+        return Outcome(self.status, self.reason, self.penalty)
+
+    def update(self, sim: Simulation) -> Outcome:
         """One control period: end if a termination condition holds, else command."""
         if self.status is not Status.RUNNING:
             if self.status is Status.IDLE:
                 raise RuntimeError(f"{self.name}: call start(sim) before update(sim)")
-            return self.status
+            return self.outcome
         self.updates += 1
-        if self.poll(sim) is Status.RUNNING:
+        self._poll(sim)
+        if self.status is Status.RUNNING:
             self._command(sim)
-        return self.status
+        return self.outcome
 
-    def poll(self, sim: Simulation) -> Status:
+    def poll(self, sim: Simulation) -> Outcome:
         """Check termination on the current state without commanding."""
+        self._poll(sim)
+        return self.outcome
+
+    def _poll(self, sim: Simulation) -> None:
         if self.status is not Status.RUNNING:
-            return self.status
+            return
         end = self._check(sim)
         if end is None and sim.data.time >= self._deadline:
             end = (Status.TIMED_OUT, self._timeout_reason(sim))
         if end is not None:
             self.finish(end[0], end[1])
-        return self.status
+
+    def interrupt(self, reason: str, status: Status = Status.TIMED_OUT) -> Outcome:
+        """The caller ends the macro-action now (the tick of a one-tick action is over,
+        the task is solved, ...): a running controller ends with ``status`` and
+        ``reason`` (a subclass may judge the status itself, as Box Pushing's Move_forward
+        does at the tick's end); returns the outcome."""
+        if self.status is Status.RUNNING:
+            self.finish(status, reason)
+        return self.outcome
 
     def finish(self, status: Status, reason: str) -> None:
         """End now with ``status`` and ``reason`` and stop the robot."""

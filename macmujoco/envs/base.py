@@ -75,10 +75,10 @@ class MacroEnv(ParallelEnv, abc.ABC):
 
     * ``_world_reset(rng)``: put the world in its initial state.
     * ``_world_step(chosen)``: advance one tick. ``chosen[i]`` is the new action of a
-      ready agent, or ``None`` when agent i's macro-action keeps running. Must fill
-      ``self._mac_done[i]``, ``self._mac_status[i]`` (a :class:`Status`) and
-      ``self._mac_reason[i]`` for every agent, set ``self._terminated`` when the task
-      is solved, and return the team reward of the tick (float).
+      ready agent, or ``None`` when agent i's macro-action keeps running. Must report
+      how every agent's macro-action stands with ``self._report(i, status, reason)``
+      (a :class:`Status` and why), set ``self._terminated`` when the task is solved,
+      and return the team reward of the tick (float).
     * ``_observe(i)``: the fresh macro-observation of agent i (float32 array; the base
       class makes it read-only, so return a new or cached array, not a buffer you
       write into later).
@@ -178,6 +178,14 @@ class MacroEnv(ParallelEnv, abc.ABC):
 
     def _mask(self, i: int) -> np.ndarray:
         return self._full_masks[i]
+
+    def _report(self, i: int, status: Status, reason: str) -> None:
+        """``_world_step``'s report of agent ``i``'s macro-action after the tick: it
+        terminated when ``status`` is final (``infos``' ``mac_done``, ``mac_status``,
+        ``mac_reason``)."""
+        self._mac_done[i] = status.done
+        self._mac_status[i] = status
+        self._mac_reason[i] = reason
 
     @abc.abstractmethod
     def _render_frame(self) -> np.ndarray:

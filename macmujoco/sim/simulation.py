@@ -62,6 +62,9 @@ class Steppable(Protocol):
     @property
     def done(self) -> bool: ...
 
+    @property
+    def outcome(self) -> object: ...
+
     def update(self, sim: Simulation) -> object: ...
 
     def poll(self, sim: Simulation) -> object: ...
@@ -242,8 +245,9 @@ class Simulation:
         for hook in self.control_hooks:
             hook(self)
 
-    def run_tick(self, controllers: Sequence[Steppable] = ()) -> None:
-        """Advance one decision tick with ``controllers`` in the loop.
+    def run_tick(self, controllers: Sequence[Steppable] = ()) -> list:
+        """Advance one decision tick with ``controllers`` in the loop; returns each
+        controller's outcome at the tick's end (:class:`~macmujoco.status.Outcome`).
 
         Every control period each running controller reads the state and writes its
         robot's commands, then the physics advances. At the end of the tick every
@@ -269,6 +273,7 @@ class Simulation:
             if not c.done:
                 c.poll(self)
         self.tick += 1
+        return [c.outcome for c in controllers]
 
     def run_until_done(self, controllers: Sequence[Steppable], max_ticks: int) -> int:
         """Run ticks until every controller is done or ``max_ticks``; return ticks run."""

@@ -11,7 +11,7 @@
   cell). A :class:`~macmujoco.controllers.mobile.Push` that also ends when a box reaches
   the goal area, when it arrives in the last cell before the boundary, on touching the
   boundary or the teammate, and when it presses on the big box while the big box does
-  not move (pushing it alone). Hits set :attr:`BoxPush.penalty`.
+  not move (pushing it alone). Hits set the outcome's ``penalty``.
 * :class:`CardinalTurn`: Turn_left / Turn_right to the next compass heading.
 
 The world queries (where the boxes and the teammate are, which geoms are what) come
@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Protocol
 from macmujoco.controllers.base import Controller
 from macmujoco.controllers.mobile import GoToPose, Push, Turn
 from macmujoco.domains.box_pushing.grid import HALF_PI, STEP, Grid, heading_of_yaw, yaw_of_heading
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 if TYPE_CHECKING:
     from macmujoco.sim.robots import TurtleBot
@@ -212,7 +212,7 @@ class MoveToWaypoint(Controller):
             leg = self.leg
             if leg is None:
                 return Status.FAILED, self._no_path_reason()
-            if leg.poll(sim) is Status.RUNNING:
+            if leg.poll(sim).status is Status.RUNNING:
                 return None
             if leg.status is not Status.SUCCEEDED:
                 tx, ty = self.world.teammate_xy(self.me)
@@ -354,8 +354,13 @@ class BoxPush(Push):
         w = max(-1.0, min(1.0, 4.0 * math.remainder(want - yaw, 2.0 * math.pi)))
         self._drive(v, w)
 
-    def end_of_tick(self, what: str) -> None:
-        """End a primitive Move_forward at the tick boundary (TIMED_OUT, naming ``what``)."""
+    def interrupt(self, reason: str, status: Status = Status.TIMED_OUT) -> Outcome:
+        """End a primitive Move_forward at the tick boundary: FAILED with the penalty
+        when it presses alone on the big box, SUCCEEDED when it has covered its distance
+        (within ARRIVAL_TOL), else TIMED_OUT ("the tick ended: moved ..."); a ``status``
+        other than TIMED_OUT ends it with ``reason``, as any controller."""
+        if status is not Status.TIMED_OUT:
+            return super().interrupt(reason, status)
         if self.status is Status.RUNNING:
             if self.world.big_box_speed() < BIG_BOX_STILL and not self._box_moved() and \
                     self.robot.contact_geoms() & self.big_box_geoms:
@@ -365,8 +370,9 @@ class BoxPush(Push):
                 self.finish(Status.SUCCEEDED, f"moved {self.travelled:.3f} m to the next cell "
                                               f"(asked {self.distance:.3f} m)")
             else:
-                self.finish(Status.TIMED_OUT, f"{what}: moved {self.travelled:.2f} m of "
+                self.finish(Status.TIMED_OUT, f"the tick ended: moved {self.travelled:.2f} m of "
                                               f"{self.distance:.2f} m")
+        return self.outcome
 
 
 # ------------------------------------------------------------------------ turn

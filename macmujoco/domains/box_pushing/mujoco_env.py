@@ -121,7 +121,6 @@ from macmujoco.domains.box_pushing.spec import (
 from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.geometry import yaw_from_quat
-from macmujoco.status import Status
 
 OBSERVATIONS = ("paper", "rich")
 #: how far ahead (in cells, from the robot's centre) a ray hit counts as "in front"
@@ -361,19 +360,14 @@ class BoxPushingEnv(MujocoMacroEnv):
         for i, a in enumerate(chosen):
             if a is not None:
                 ctrl[i] = self._new_controller(i, a).start(self.sim)
-        self.sim.run_tick(ctrl)
+        outcomes = self.sim.run_tick(ctrl)
         reward = TICK_REWARD
-        for i, c in enumerate(ctrl):
-            if self._primitive and c.status is Status.RUNNING:
-                if isinstance(c, BoxPush):
-                    c.end_of_tick("the tick ended")
-                else:
-                    c.finish(Status.TIMED_OUT, "the tick ended before it finished")
-            done = c.status.done
-            self._mac_done[i] = done
-            self._mac_status[i] = c.status
-            self._mac_reason[i] = c.reason
-            if done and getattr(c, "penalty", False):
+        for i, out in enumerate(outcomes):
+            if self._primitive and not out.done:
+                # a primitive action lasts one tick
+                out = ctrl[i].interrupt("the tick ended before it finished")
+            self._report(i, out.status, out.reason)
+            if out.done and out.penalty:
                 reward += HIT_PENALTY
         # a box in the goal ends every Push (their own check); a teammate's macro-action
         # that is still running at termination is reported running, as in the abstract

@@ -119,7 +119,7 @@ from macmujoco.domains.capture_target.spec import (
 )
 from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.sim.robots import TurtleBot
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 MIN_SIZE, MAX_SIZE = 4, 30
 CAPTURE_REWARD = 1.0
@@ -391,29 +391,25 @@ class CaptureTargetEnv(MujocoMacroEnv):
             if isinstance(self._ctrl[i], ChaseTarget) and not self._ctrl[i].done:
                 self._chase_tick(i)
         c0, c1 = self._ctrl
-        self.sim.run_tick((c0, c1, self.target))
+        outcomes = self.sim.run_tick((c0, c1, self.target))
         for i in (0, 1):
-            self._finish(i)
+            self._finish(i, outcomes[i])
         reward = 0.0
         d0, d1 = self.distances()
         if d0 <= self.capture_radius and d1 <= self.capture_radius:
             self._terminated = True
             self.captured = True
             reward = CAPTURE_REWARD
+            ready = self.ready()
             for i in (0, 1):
-                if not self._mac_done[i]:
-                    self._ctrl[i].finish(_S, "the target is captured")
-                self._set(i, True, _S, "the target is captured")
+                if not ready[i]:
+                    self._ctrl[i].interrupt("the target is captured", _S)
+                self._report(i, _S, "the target is captured")
         self._look()
         return reward
 
-    def _set(self, i: int, done: bool, status: Status, reason: str) -> None:
-        self._mac_done[i] = done
-        self._mac_status[i] = status
-        self._mac_reason[i] = reason
-
-    def _finish(self, i: int) -> None:
-        """Turn controller i's state after the tick into the macro-action's status."""
+    def _finish(self, i: int, out: Outcome) -> None:
+        """Turn controller i's outcome after the tick into the macro-action's status."""
         c = self._ctrl[i]
         a = self._cur_mac[i]
         if self._primitive:
@@ -422,26 +418,25 @@ class CaptureTargetEnv(MujocoMacroEnv):
             if self._move_dir[i] != a:
                 name += f" (slipped {PRIMITIVE_ACTIONS[self._move_dir[i]]})"
             if goal is None:
-                self._set(i, True, _S, "stayed")
+                self._report(i, _S, "stayed")
             elif goal[0] < 0:
-                self._set(i, True, _F, f"{name}: refused, the move would leave the arena")
+                self._report(i, _F, f"{name}: refused, the move would leave the arena")
             elif self.robot_cell(i) == goal:
-                self._set(i, True, _S, f"{name}: in cell {goal}")
+                self._report(i, _S, f"{name}: in cell {goal}")
             else:
-                if not c.done:
-                    c.finish(_T, "the tick is over")
+                c.interrupt("the tick is over")  # the cell move lasts one tick
                 dist, _ = self.robots[i].pose_error(c.target_pose())
-                self._set(i, True, _T, f"{name}: still {dist:.2f} m from the centre of cell "
+                self._report(i, _T, f"{name}: still {dist:.2f} m from the centre of cell "
                                        f"{goal} at the end of the tick")
             return
         if a == _MACRO_STAY:
-            self._set(i, True, _S, "stayed")
+            self._report(i, _S, "stayed")
         elif isinstance(c, ChaseTarget):
-            if c.done:
-                self._set(i, True, c.status, c.reason)
+            if out.done:
+                self._report(i, out.status, out.reason)
             else:
-                self._set(i, False, _R, "moving to the last seen target cell")
+                self._report(i, _R, "moving to the last seen target cell")
         elif self._last[i][0] < 0:
-            self._set(i, True, _F, "the target was never seen")
+            self._report(i, _F, "the target was never seen")
         else:
-            self._set(i, True, _S, "already at the last seen target cell")
+            self._report(i, _S, "already at the last seen target cell")

@@ -180,6 +180,9 @@ class TargetDriver:
     def poll(self, sim: Simulation) -> None:
         return None
 
+    #: the target runs no macro-action: nothing to report
+    outcome = None
+
     def get_state(self) -> tuple:
         return self._from, self._to, self._t0, self._settled
 

@@ -106,7 +106,6 @@ from macmujoco.domains.warehouse.spec import (
     FETCH_ACTIONS,
     FETCH_OBS_DIM,
     GET_TOOL,
-    GET_TOOL_WAIT,
     GO_TO_WS,
     IN_TRANSIT,
     NOT_FOUND,
@@ -129,7 +128,7 @@ from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.render.overlay import progress_bar
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.fetch import Fetch
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 #: a robot counts as at a spot within this distance (m) and below this speed (m/s)
 #: (so driving through a spot is not being there); the human and the Fetch's hand-over
@@ -383,8 +382,6 @@ class WarehouseEnv(MujocoMacroEnv):
         self.human.reset()
         self._ctrl = [None, None, None]
         self._table: list[int] = []  # FIFO of found tools on the waiting spots
-        self._waited = [0, 0]
-        self._get_tool_tick = [0, 0]
         self._basket_count = [0, 0]
         self._booked: Controller | None = None
         self._pass: tuple[int, str] | None = None  # running pass: (TurtleBot, kind)
@@ -404,8 +401,6 @@ class WarehouseEnv(MujocoMacroEnv):
         kw = {"teammate": self._teammate(i), "speed": self.turtlebot_speed,
               "hold": lambda: self.human.lifting_from(i)}
         if a == GET_TOOL:
-            self._waited[i] = 0
-            self._get_tool_tick[i] = self.sim.tick  # the tick it starts in
             self._basket_count[i] = len(self.carried(i))
             return GetTool(robot, i, landed=lambda: self._landed(i), max_duration=80.0, **kw)
         goal = WS_SLOTS[i] if a == GO_TO_WS else TR_SLOTS[i]
@@ -464,39 +459,24 @@ class WarehouseEnv(MujocoMacroEnv):
                        else self._new_turtlebot_controller(i, a))
             ctrl[i].start(sim)
         self.human.events = []
-        sim.run_tick(ctrl)
+        outcomes = sim.run_tick(ctrl)  # (a Get_Tool counts its ticks of waiting itself)
         reward = TICK_REWARD
-        # Get_Tool: 10 ticks of waiting at the spot (a tool landing in the basket ends
-        # it inside the tick, see GetTool)
-        for i in (0, 1):
-            c = ctrl[i]
-            if isinstance(c, GetTool) and not c.done and c.phase == "wait":
-                # the tick it arrived in (an arrival at a tick's end belongs to that tick;
-                # one at its very start, chosen at the spot, to the Get_Tool's first tick)
-                arrived = max(math.ceil(c.arrival_time / sim.decision_tick - 1e-9) - 1,
-                              self._get_tool_tick[i])
-                if arrived < sim.tick - 1:
-                    self._waited[i] += 1
-                if self._waited[i] >= GET_TOOL_WAIT:
-                    c.finish(Status.TIMED_OUT, f"no tool after {GET_TOOL_WAIT} ticks of waiting")
         # the Fetch's bookkeeping: found tools join the FIFO, passed ones leave it
         f = ctrl[2]
-        if f is not None and f.done and f is not self._booked:
-            reward += self._book_fetch(f)
+        if outcomes[2].done and f is not self._booked:
+            reward += self._book_fetch(f, outcomes[2])
         # the human
         deliveries = len(self.human.events)
         reward += DELIVERY_REWARD * deliveries
         if self.human.tick():
             self._terminated = True
         for i, c in enumerate(ctrl):
-            if self._terminated and not c.done:
-                c.finish(Status.SUCCEEDED, "the task is solved")
-            self._mac_done[i] = c.done
-            self._mac_status[i] = c.status
-            self._mac_reason[i] = c.reason
+            out = c.interrupt("the task is solved", Status.SUCCEEDED) if self._terminated \
+                else c.outcome
+            self._report(i, out.status, out.reason)
         return reward
 
-    def _book_fetch(self, f: Controller) -> float:
+    def _book_fetch(self, f: Controller, out: Outcome) -> float:
         """A Fetch macro-action ended: found tools join the FIFO, passed ones leave it; a
         pass settles (ends a waiting Get_Tool, or -10). Returns the penalty."""
         self._booked = f
@@ -508,14 +488,14 @@ class WarehouseEnv(MujocoMacroEnv):
             k = TOOL_PREFIXES.index(f.obj)
             if k in self._table and k not in self.waiting_occupied():
                 self._table.remove(k)
-        if self._pass is None or f.status is Status.RUNNING:
+        if self._pass is None or out.status is Status.RUNNING:
             return 0.0
         t, kind = self._pass
         self._pass = None
         if kind == "empty" and self._waiting(t):
-            self._ctrl[t].finish(Status.FAILED, "the Fetch passed from an empty table")
+            self._ctrl[t].interrupt("the Fetch passed from an empty table", Status.FAILED)
             return 0.0
-        if kind == "tool" and f.status is Status.SUCCEEDED:
+        if kind == "tool" and out.status is Status.SUCCEEDED:
             return 0.0
         return FAILED_PASS_PENALTY
 

@@ -17,8 +17,10 @@ makes no progress for ``stall_window`` s while not yielding, or yields for more 
 ``yield_limit`` s; TIMED_OUT after ``max_duration`` s.
 
 :class:`GetTool` is a RouteDrive to the robot's table spot that then holds still
-(``phase == "wait"``; started within 0.2 m of the spot it drives straight onto it); the
-environment ends it (a tool landed in the basket, or 10 ticks after its arrival tick). Units: metres, seconds.
+(``phase == "wait"``; started within 0.2 m of the spot it drives straight onto it); it
+SUCCEEDS when a tool lands in its basket, and is TIMED_OUT at the end of the
+:data:`~macmujoco.domains.warehouse.spec.GET_TOOL_WAIT`-th tick after its arrival tick.
+Units: metres, seconds.
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ from typing import TYPE_CHECKING
 from macmujoco.checks import check_positive
 from macmujoco.controllers.mobile import MobileController
 from macmujoco.domains.warehouse.scene import LANES, TABLE_SPOTS
+from macmujoco.domains.warehouse.spec import GET_TOOL_WAIT
 from macmujoco.sim.geometry import wrap_angle
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 if TYPE_CHECKING:
     from macmujoco.sim.robots import TurtleBot
@@ -235,9 +238,10 @@ class GetTool(RouteDrive):
     """Drive to the table spot of TurtleBot ``index`` and wait there (module docstring).
 
     While waiting, ``landed()`` is checked every control period: a true value (a tool
-    came to rest in the basket) ends it SUCCEEDED. ``arrival_time`` is the simulated
-    time (s) it arrived (nan before); the environment ends it TIMED_OUT 10 ticks after
-    its arrival tick.
+    came to rest in the basket) ends it SUCCEEDED. At the end of every tick after the
+    one it arrived in (an arrival at a tick's end belongs to that tick; one at its very
+    start, chosen at the spot, to its first tick) it counts a tick of waiting, and ends
+    TIMED_OUT after :data:`GET_TOOL_WAIT` of them.
     """
 
     name = "get_tool"
@@ -247,9 +251,13 @@ class GetTool(RouteDrive):
         super().__init__(robot, index, TABLE_SPOTS[index], pos_tol=0.03, **kwargs)
         self.landed = landed
         self.arrival_time = math.nan
+        self.start_tick = 0
+        self.waited = 0
 
     def _begin(self, sim: Simulation) -> None:
         super()._begin(sim)
+        self.start_tick = sim.tick  # the tick it starts in
+        self.waited = 0
         x, y, _ = self.robot.pose()
         if math.hypot(x - self.goal[0], y - self.goal[1]) < NEAR_SPOT:
             # chosen again at (or next to) its spot: straight there, no detour via the
@@ -267,3 +275,16 @@ class GetTool(RouteDrive):
         if self.landed():
             return Status.SUCCEEDED, "received a tool"
         return None
+
+    def poll(self, sim: Simulation) -> Outcome:
+        """The tick's end (:meth:`Simulation.run_tick`): the termination check, then one
+        more tick of waiting counted (see the class docstring)."""
+        super().poll(sim)
+        if self.status is Status.RUNNING and self.phase == "wait":
+            arrived = max(math.ceil(self.arrival_time / sim.decision_tick - 1e-9) - 1,
+                          self.start_tick)
+            if arrived < sim.tick:
+                self.waited += 1
+            if self.waited >= GET_TOOL_WAIT:
+                self.finish(Status.TIMED_OUT, f"no tool after {GET_TOOL_WAIT} ticks of waiting")
+        return self.outcome
