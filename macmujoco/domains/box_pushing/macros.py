@@ -15,7 +15,8 @@
 * :class:`CardinalTurn`: Turn_left / Turn_right to the next compass heading.
 
 The world queries (where the boxes and the teammate are, which geoms are what) come
-from a :class:`BoxWorld`, implemented by the environment.
+from a :class:`BoxWorld` view (:class:`~macmujoco.domains.box_pushing.scene.BoxPushingWorld`),
+never from the environment.
 """
 
 from __future__ import annotations

@@ -97,10 +97,10 @@ from macmujoco.controllers.mobile import Stay
 from macmujoco.domains.box_pushing.grid import STEP, heading_of_yaw
 from macmujoco.domains.box_pushing.macros import BoxPush, CardinalTurn, MoveToWaypoint
 from macmujoco.domains.box_pushing.scene import (
-    BIG_BOX_PREFIX,
     CELL_SIZE,
     ROBOT_PREFIXES,
     SMALL_BOX_PREFIXES,
+    BoxPushingWorld,
     build_scene,
     scene_spec,
 )
@@ -120,7 +120,6 @@ from macmujoco.domains.box_pushing.spec import (
 )
 from macmujoco.envs.mujoco_env import MujocoMacroEnv
 from macmujoco.sim import DEFAULT_CLOCKS
-from macmujoco.sim.geometry import yaw_from_quat
 
 OBSERVATIONS = ("paper", "rich")
 #: how far ahead (in cells, from the robot's centre) a ray hit counts as "in front"
@@ -186,19 +185,9 @@ class BoxPushingEnv(MujocoMacroEnv):
     def _index_scene(self) -> None:
         sim, m = self.sim, self.sim.model
         idx = sim.index
-        self.robots = [sim.robot(p) for p in ROBOT_PREFIXES]
-        self._robot_geoms = [sim.geom_ids(f"{p}/") for p in ROBOT_PREFIXES]
+        self.world = world = BoxPushingWorld(sim, self.spec)
+        self.robots = world.robots
         self._robot_body = [idx.id("body", f"{p}/base") for p in ROBOT_PREFIXES]
-        self._small_body = [idx.id("body", f"{p}/box") for p in SMALL_BOX_PREFIXES]
-        self._big_body = idx.id("body", f"{BIG_BOX_PREFIX}/box")
-        self._big_geoms = sim.geom_ids(f"{BIG_BOX_PREFIX}/")
-        self.solid_geoms = self._big_geoms.union(*(sim.geom_ids(f"{p}/") for p in SMALL_BOX_PREFIXES))
-        self._box_names = ("small box 0", "small box 1", "the big box")
-        # views of the boxes' world positions (rows of data.xpos, updated in place)
-        xpos = sim.data.xpos
-        self._box_xpos = tuple(xpos[b] for b in (*self._small_body, self._big_body))
-        big_j = int(m.body_jntadr[idx.id("body", f"{BIG_BOX_PREFIX}/")])
-        self._big_dof = int(m.jnt_dofadr[big_j])
         # geom id -> observation class, per observing robot (-1: ignored)
         self._geom_class = []
         for me in (0, 1):
@@ -207,91 +196,16 @@ class BoxPushingEnv(MujocoMacroEnv):
                 cls[g] = BOUNDARY
             for p in SMALL_BOX_PREFIXES:
                 cls[list(sim.geom_ids(f"{p}/"))] = SMALL
-            cls[list(self._big_geoms)] = BIG
-            cls[list(self._robot_geoms[1 - me])] = TEAMMATE
+            cls[list(world.big_geoms)] = BIG
+            cls[list(world.robot_geoms[1 - me])] = TEAMMATE
             self._geom_class.append(cls)
         self._ray_sites = [[idx.id("site", f"{p}/range_{s}") for s in ("left", "center", "right")]
                            for p in ROBOT_PREFIXES]
         self._geomid = np.zeros(1, np.int32)
         self._vec = np.zeros(3)
         self._pnt = np.zeros(3)
-        half_small = self.spec.small_box_side / 2
-        length, depth = self.spec.big_box_size
-        self._half = [(half_small, half_small), (half_small, half_small), (length / 2, depth / 2)]
-        self._teammate_half = self.robots[0].body_radius
 
     # ------------------------------------------------------------ world state
-    def _box_pose(self, k: int) -> tuple[float, float, float]:
-        """(x, y, yaw) of box k: 0, 1 the small boxes, 2 the big box."""
-        b = self._small_body[k] if k < 2 else self._big_body
-        d = self.sim.data
-        x, y = float(d.xpos[b][0]), float(d.xpos[b][1])
-        w, qx, qy, qz = d.xquat[b].tolist()
-        return x, y, yaw_from_quat(w, qx, qy, qz)
-
-    def _box_rect(self, k: int) -> tuple[float, float, float, float]:
-        x, y, yaw = self._box_pose(k)
-        a, b = self._half[k]
-        c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
-        hx, hy = c * a + s * b, s * a + c * b
-        return x - hx, y - hy, x + hx, y + hy
-
-    def obstacles(self, me: int) -> list[tuple[float, float, float, float]]:
-        """Axis-aligned bounding rectangles (m) of the boxes and the teammate."""
-        out = [self._box_rect(k) for k in range(3)]
-        tx, ty = self.teammate_xy(me)
-        r = self._teammate_half
-        out.append((tx - r, ty - r, tx + r, ty + r))
-        return out
-
-    def blocked_cells(self, me: int) -> set[tuple[int, int]]:
-        """Cells overlapped by a box or the teammate (more than 2 cm in)."""
-        grid = self.grid
-        out = set()
-        for x0, y0, x1, y1 in self.obstacles(me):
-            ax, ay = grid.cell_of(x0 + 0.02, y0 + 0.02)
-            bx, by = grid.cell_of(x1 - 0.02, y1 - 0.02)
-            for ix in range(ax, bx + 1):
-                for iy in range(ay, by + 1):
-                    out.add((ix, iy))
-        return out
-
-    def teammate_xy(self, me: int) -> tuple[float, float]:
-        x, y, _ = self.robots[1 - me].pose()
-        return x, y
-
-    def box_in_goal(self) -> str | None:
-        """The name of a box whose centre is in the goal area now, or None."""
-        gy = self.grid.goal_y
-        for k, row in enumerate(self._box_xpos):
-            if row[1] >= gy:
-                return self._box_names[k]
-        return None
-
-    def big_box_speed(self) -> float:
-        v = self.sim.data.qvel
-        a = self._big_dof
-        return math.hypot(float(v[a]), float(v[a + 1]))
-
-    def big_box_pose(self) -> tuple[float, float, float]:
-        return self._box_pose(2)
-
-    def waypoint(self, k: int) -> tuple[float, float] | None:
-        """Waypoint (m) of Move_to macro-action ``k`` (0-3) from the boxes' positions now:
-        the centre of the row below the box, under the box's centre (small boxes) or
-        under the centre of the big box's left/right half; None when the box is in the
-        bottom row."""
-        grid = self.grid
-        x, y, _ = self._box_pose(0 if k == 0 else 1 if k == 1 else 2)
-        if k >= 2:
-            x += (-0.5 if k == 2 else 0.5) * grid.cell
-        _, iy = grid.cell_of(x, y)
-        if iy == 0:
-            return None  # the box is in the bottom row: there is no cell below it
-        _, wy = grid.centre(0, iy - 1)
-        margin = self.robots[0].body_radius + 0.02
-        return min(max(x, margin), grid.size - margin), wy
-
     def positions(self) -> dict[str, tuple[int, ...]]:
         """Cells (and compass headings 0 N, 1 E, 2 S, 3 W) of everything, as the abstract
         backend's ``positions()``; the big box by its left cell."""
@@ -301,8 +215,8 @@ class BoxPushingEnv(MujocoMacroEnv):
             x, y, yaw = r.pose()
             out[f"robot_{i}"] = (*grid.cell_of(x, y), heading_of_yaw(yaw))
         for k in (0, 1):
-            out[f"small_box_{k}"] = grid.cell_of(*self._box_pose(k)[:2])
-        x, y, _ = self._box_pose(2)
+            out[f"small_box_{k}"] = grid.cell_of(*self.world.box_pose(k)[:2])
+        x, y, _ = self.world.box_pose(2)
         out["big_box"] = grid.cell_of(x - 0.5 * grid.cell, y)
         return out
 
@@ -310,7 +224,7 @@ class BoxPushingEnv(MujocoMacroEnv):
         """(x m, y m, yaw rad) of the robots and boxes."""
         out = {f"robot_{i}": r.pose() for i, r in enumerate(self.robots)}
         for k, name in enumerate(("small_box_0", "small_box_1", "big_box")):
-            out[name] = self._box_pose(k)
+            out[name] = self.world.box_pose(k)
         return out
 
     # ---------------------------------------------------------------- hooks
@@ -329,11 +243,11 @@ class BoxPushingEnv(MujocoMacroEnv):
             op = a
         if op in _MACRO_MOVE:
             n = self.grid_size
-            return MoveToWaypoint(robot, self, i, self.waypoint(op),
+            return MoveToWaypoint(robot, self.world, i, self.world.waypoint(op),
                                   max_duration=3.0 * n + 10.0)
         if op == _PUSH:
-            return BoxPush(robot, self, i, big_box_geoms=self._big_geoms,
-                           teammate_geoms=self._robot_geoms[1 - i],
+            return BoxPush(robot, self.world, i, big_box_geoms=self.world.big_geoms,
+                           teammate_geoms=self.world.robot_geoms[1 - i],
                            max_duration=3.0 * self.grid_size + 10.0)
         if op == _LEFT:
             return CardinalTurn(robot, +1, max_duration=tick)
@@ -351,8 +265,8 @@ class BoxPushingEnv(MujocoMacroEnv):
         dx, dy = STEP[h]
         cx, cy = grid.centre(ix + dx, iy + dy)
         along = (cx - x) * math.cos(yaw) + (cy - y) * math.sin(yaw)
-        return BoxPush(robot, self, i, big_box_geoms=self._big_geoms,
-                       teammate_geoms=self._robot_geoms[1 - i], distance=max(along, 0.01),
+        return BoxPush(robot, self.world, i, big_box_geoms=self.world.big_geoms,
+                       teammate_geoms=self.world.robot_geoms[1 - i], distance=max(along, 0.01),
                        speed=0.8, max_accel=2.5, max_duration=10.0 * self.sim.decision_tick)
 
     def _world_step(self, chosen: list[int | None]) -> float:
@@ -377,7 +291,7 @@ class BoxPushingEnv(MujocoMacroEnv):
     def _goal_reward(self) -> float:
         gy = self.grid.goal_y
         reward = 0.0
-        for k, row in enumerate(self._box_xpos):
+        for k, row in enumerate(self.world.box_xpos):
             if row[1] >= gy:
                 reward += BIG_BOX_REWARD if k == 2 else SMALL_BOX_REWARD
                 self._terminated = True
@@ -433,7 +347,7 @@ class BoxPushingEnv(MujocoMacroEnv):
             s[6 * i + 1] = y / side
             s[6 * i + 2 + heading_of_yaw(yaw)] = 1.0
         for k in range(3):
-            x, y, _ = self._box_pose(k)
+            x, y, _ = self.world.box_pose(k)
             s[12 + 2 * k] = x / side
             s[13 + 2 * k] = y / side
         return s

@@ -31,13 +31,19 @@ Physical design (SI units):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 
 from macmujoco.domains.box_pushing.grid import Grid, yaw_of_heading
 from macmujoco.domains.box_pushing.spec import Layout, layout
 from macmujoco.sim.compose import WorldBuilder
+from macmujoco.sim.geometry import yaw_from_quat
+
+if TYPE_CHECKING:
+    from macmujoco.sim.simulation import Simulation
 
 #: default cell side (m)
 CELL_SIZE = 0.5
@@ -215,9 +221,110 @@ def _add_box(b: WorldBuilder, prefix: str, size: tuple[float, float, float], mas
     b.add_object(prefix, model, (xy[0], xy[1], 0.0))
 
 
+class BoxPushingWorld:
+    """What the Box Pushing macro-actions see of the built scene (the
+    :class:`~macmujoco.domains.box_pushing.macros.BoxWorld` view): the grid, the two
+    robots, the boxes' poses and geoms, and the queries planned on them. The env owns
+    one and hands it, never itself, to its controllers."""
+
+    def __init__(self, sim: Simulation, spec: SceneSpec) -> None:
+        m, idx = sim.model, sim.index
+        self.sim = sim
+        self.grid = spec.grid
+        self.robots = [sim.robot(p) for p in ROBOT_PREFIXES]
+        self.robot_geoms = [sim.geom_ids(f"{p}/") for p in ROBOT_PREFIXES]
+        self._small_body = [idx.id("body", f"{p}/box") for p in SMALL_BOX_PREFIXES]
+        self._big_body = idx.id("body", f"{BIG_BOX_PREFIX}/box")
+        self.big_geoms = sim.geom_ids(f"{BIG_BOX_PREFIX}/")
+        #: geoms of the boxes (what a push may touch besides walls and the teammate)
+        self.solid_geoms = self.big_geoms.union(*(sim.geom_ids(f"{p}/") for p in SMALL_BOX_PREFIXES))
+        self._box_names = ("small box 0", "small box 1", "the big box")
+        # views of the boxes' world positions (rows of data.xpos, updated in place)
+        xpos = sim.data.xpos
+        self.box_xpos = tuple(xpos[b] for b in (*self._small_body, self._big_body))
+        big_j = int(m.body_jntadr[idx.id("body", f"{BIG_BOX_PREFIX}/")])
+        self._big_dof = int(m.jnt_dofadr[big_j])
+        half_small = spec.small_box_side / 2
+        length, depth = spec.big_box_size
+        self._half = [(half_small, half_small), (half_small, half_small), (length / 2, depth / 2)]
+        self._teammate_half = self.robots[0].body_radius
+
+    def box_pose(self, k: int) -> tuple[float, float, float]:
+        """(x, y, yaw) of box k: 0, 1 the small boxes, 2 the big box."""
+        b = self._small_body[k] if k < 2 else self._big_body
+        d = self.sim.data
+        x, y = float(d.xpos[b][0]), float(d.xpos[b][1])
+        w, qx, qy, qz = d.xquat[b].tolist()
+        return x, y, yaw_from_quat(w, qx, qy, qz)
+
+    def box_rect(self, k: int) -> tuple[float, float, float, float]:
+        x, y, yaw = self.box_pose(k)
+        a, b = self._half[k]
+        c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
+        hx, hy = c * a + s * b, s * a + c * b
+        return x - hx, y - hy, x + hx, y + hy
+
+    def obstacles(self, me: int) -> list[tuple[float, float, float, float]]:
+        """Axis-aligned bounding rectangles (m) of the boxes and the teammate."""
+        out = [self.box_rect(k) for k in range(3)]
+        tx, ty = self.teammate_xy(me)
+        r = self._teammate_half
+        out.append((tx - r, ty - r, tx + r, ty + r))
+        return out
+
+    def blocked_cells(self, me: int) -> set[tuple[int, int]]:
+        """Cells overlapped by a box or the teammate (more than 2 cm in)."""
+        grid = self.grid
+        out = set()
+        for x0, y0, x1, y1 in self.obstacles(me):
+            ax, ay = grid.cell_of(x0 + 0.02, y0 + 0.02)
+            bx, by = grid.cell_of(x1 - 0.02, y1 - 0.02)
+            for ix in range(ax, bx + 1):
+                for iy in range(ay, by + 1):
+                    out.add((ix, iy))
+        return out
+
+    def teammate_xy(self, me: int) -> tuple[float, float]:
+        x, y, _ = self.robots[1 - me].pose()
+        return x, y
+
+    def box_in_goal(self) -> str | None:
+        """The name of a box whose centre is in the goal area now, or None."""
+        gy = self.grid.goal_y
+        for k, row in enumerate(self.box_xpos):
+            if row[1] >= gy:
+                return self._box_names[k]
+        return None
+
+    def big_box_speed(self) -> float:
+        v = self.sim.data.qvel
+        a = self._big_dof
+        return math.hypot(float(v[a]), float(v[a + 1]))
+
+    def big_box_pose(self) -> tuple[float, float, float]:
+        return self.box_pose(2)
+
+    def waypoint(self, k: int) -> tuple[float, float] | None:
+        """Waypoint (m) of Move_to macro-action ``k`` (0-3) from the boxes' positions now:
+        the centre of the row below the box, under the box's centre (small boxes) or
+        under the centre of the big box's left/right half; None when the box is in the
+        bottom row."""
+        grid = self.grid
+        x, y, _ = self.box_pose(0 if k == 0 else 1 if k == 1 else 2)
+        if k >= 2:
+            x += (-0.5 if k == 2 else 0.5) * grid.cell
+        _, iy = grid.cell_of(x, y)
+        if iy == 0:
+            return None  # the box is in the bottom row: there is no cell below it
+        _, wy = grid.centre(0, iy - 1)
+        margin = self.robots[0].body_radius + 0.02
+        return min(max(x, margin), grid.size - margin), wy
+
+
 __all__ = [
     "BIG_BOX_FRICTION_RATIO",
     "CELL_SIZE",
+    "BoxPushingWorld",
     "SceneSpec",
     "build_scene",
     "robot_thrust",
