@@ -59,6 +59,7 @@ from macmujoco.errors import EpisodeOverError
 from macmujoco.status import Status
 
 ACTION_KINDS = ("macro", "primitive")
+_RUNNING = Status.RUNNING
 
 
 class MacroEnv(ParallelEnv, abc.ABC):
@@ -143,6 +144,22 @@ class MacroEnv(ParallelEnv, abc.ABC):
         self.tick = 0
         self.episode_return = 0.0
 
+    def _episode_state(self) -> tuple:
+        """The episode's state held here (macro-action bookkeeping, frozen observations
+        and masks, tick, return), for a subclass's ``snapshot``."""
+        return (tuple(self._mac_done), tuple(self._mac_status), tuple(self._mac_reason),
+                tuple(self._cur_mac), tuple(self._mac_ticks), tuple(self._obs),
+                tuple(self._masks), self._terminated, self._over, self.tick,
+                self.episode_return, tuple(self.agents))
+
+    def _restore_episode_state(self, state: tuple) -> None:
+        """Put back what :meth:`_episode_state` returned."""
+        (done, status, reason, cur, ticks, obs, masks, self._terminated, self._over,
+         self.tick, self.episode_return, agents) = state
+        self._mac_done, self._mac_status, self._mac_reason = list(done), list(status), list(reason)
+        self._cur_mac, self._mac_ticks = list(cur), list(ticks)
+        self._obs, self._masks, self.agents = list(obs), list(masks), list(agents)
+
     def observation_space(self, agent: str) -> spaces.Box:
         self._agent_index(agent)
         return self._obs_spaces[agent]
@@ -180,10 +197,10 @@ class MacroEnv(ParallelEnv, abc.ABC):
         return self._full_masks[i]
 
     def _report(self, i: int, status: Status, reason: str) -> None:
-        """``_world_step``'s report of agent ``i``'s macro-action after the tick: it
-        terminated when ``status`` is final (``infos``' ``mac_done``, ``mac_status``,
-        ``mac_reason``)."""
-        self._mac_done[i] = status.done
+        """``_world_step``'s report of agent ``i``'s macro-action after the tick:
+        ``status`` is RUNNING or final (then it terminated: ``infos``' ``mac_done``),
+        ``reason`` says why (``mac_reason``)."""
+        self._mac_done[i] = status is not _RUNNING
         self._mac_status[i] = status
         self._mac_reason[i] = reason
 

@@ -144,7 +144,6 @@ from macmujoco.domains.box_pushing.spec import (
     layout,
 )
 from macmujoco.envs.base import MacroEnv
-from macmujoco.status import Status
 
 
 class AbstractBoxPushingEnv(MacroEnv):
@@ -228,25 +227,18 @@ class AbstractBoxPushingEnv(MacroEnv):
         macro-actions), for :meth:`restore` (planning and search tools)."""
         return (tuple(self._rx), tuple(self._ry), tuple(self._rh), tuple(self._sx),
                 tuple(self._sy), self._bx, self._by, tuple(self._last_wp), self._latched,
-                tuple(self._mac_done), tuple(self._mac_status), tuple(self._mac_reason),
-                tuple(self._cur_mac), tuple(self._mac_ticks), tuple(self._obs),
-                tuple(self._masks), self._terminated, self._over, self.tick,
-                self.episode_return, tuple(self.agents))
+                *self._episode_state())
 
     def restore(self, snap: tuple) -> None:
         """Put the env back in the state a :meth:`snapshot` recorded."""
-        (rx, ry, rh, sx, sy, self._bx, self._by, wp, self._latched, done, status, reason,
-         cur, ticks, obs, masks, self._terminated, self._over, self.tick,
-         self.episode_return, agents) = snap
+        rx, ry, rh, sx, sy, self._bx, self._by, wp, self._latched = snap[:9]
         self._rx, self._ry, self._rh = list(rx), list(ry), list(rh)
         self._sx, self._sy, self._last_wp = list(sx), list(sy), list(wp)
         excluded = frozenset((*self._sx, self._bx, self._bx + 1))
         if excluded != self._excluded_x:
             self._excluded_x = excluded
             self._plan.clear()
-        self._mac_done, self._mac_status, self._mac_reason = list(done), list(status), list(reason)
-        self._cur_mac, self._mac_ticks = list(cur), list(ticks)
-        self._obs, self._masks, self.agents = list(obs), list(masks), list(agents)
+        self._restore_episode_state(snap[9:])
 
     def last_waypoint(self, i: int) -> int:
         """Index (0-3) of the waypoint robot ``i`` last reached by Move_to, -1 if none."""
@@ -360,7 +352,7 @@ class AbstractBoxPushingEnv(MacroEnv):
                 ry[1] += 1
                 self._by += 1
                 for i in (0, 1):
-                    self._set(i, True, _S, "pushed the big box together")
+                    self._report(i, _S, "pushed the big box together")
             else:
                 reward += self._act(0, op0) + self._act(1, op1)
         else:
@@ -375,10 +367,10 @@ class AbstractBoxPushingEnv(MacroEnv):
                 self._by += 1
                 if self._by == self.grid_size - 1:
                     for i in (0, 1):
-                        self._set(i, True, _S, "big box reached the goal")
+                        self._report(i, _S, "big box reached the goal")
                 else:
                     for i in (0, 1):
-                        self._set(i, False, _R, "pushing the big box together")
+                        self._report(i, _R, "pushing the big box together")
             else:
                 reward += self._act(0, cur[0]) + self._act(1, cur[1])
         goal = self.grid_size - 1
@@ -389,23 +381,18 @@ class AbstractBoxPushingEnv(MacroEnv):
                        + BIG_BOX_REWARD * (self._by == goal))
         return reward
 
-    def _set(self, i: int, done: bool, status: Status, reason: str) -> None:
-        self._mac_done[i] = done
-        self._mac_status[i] = status
-        self._mac_reason[i] = reason
-
     def _act(self, i: int, op: int) -> float:
         """Run one tick of operation ``op`` for robot ``i``; return its reward part."""
         if op == _PUSH:
             return self._forward(i) if self._primitive else self._push(i)
         if op == _STAY:
-            self._set(i, True, _S, "stayed")
+            self._report(i, _S, "stayed")
         elif op == _LEFT:
             self._rh[i] = (self._rh[i] + 3) & 3
-            self._set(i, True, _S, "turned left")
+            self._report(i, _S, "turned left")
         elif op == _RIGHT:
             self._rh[i] = (self._rh[i] + 1) & 3
-            self._set(i, True, _S, "turned right")
+            self._report(i, _S, "turned right")
         else:
             self._move_to(i, op)
         return 0.0
@@ -416,17 +403,17 @@ class AbstractBoxPushingEnv(MacroEnv):
         if x == tx and y == ty:
             self._rh[i] = NORTH
             self._last_wp[i] = k
-            self._set(i, True, _S, "at the waypoint, turned north")
+            self._report(i, _S, "at the waypoint, turned north")
             return
         x, y, h2 = self.greedy_step(x, y, h, k)
         self._rx[i], self._ry[i], self._rh[i] = x, y, h2
         if x == tx and y == ty and h2 == NORTH:
             self._last_wp[i] = k
-            self._set(i, True, _S, "reached the waypoint")
+            self._report(i, _S, "reached the waypoint")
         elif h2 == h:
-            self._set(i, False, _R, "moving to the waypoint")
+            self._report(i, _R, "moving to the waypoint")
         else:
-            self._set(i, False, _R, "turning towards the waypoint")
+            self._report(i, _R, "turning towards the waypoint")
 
     def _at_last_cell(self, x: int, y: int, h: int) -> bool:
         last = self.grid_size - 1
@@ -437,7 +424,7 @@ class AbstractBoxPushingEnv(MacroEnv):
         """One tick of the macro Push of robot ``i`` (the reference's order of checks)."""
         x, y, h = self._rx[i], self._ry[i], self._rh[i]
         if self._at_last_cell(x, y, h):
-            self._set(i, True, _F, "hit the wall")
+            self._report(i, _F, "hit the wall")
             return HIT_PENALTY
         dx, dy = _DX[h], _DY[h]
         x += dx
@@ -468,11 +455,11 @@ class AbstractBoxPushingEnv(MacroEnv):
             done = True
             reason = reason or "stopped at the last cell before the wall"
         if failed:
-            self._set(i, True, _F, reason)
+            self._report(i, _F, reason)
         elif done:
-            self._set(i, True, _S, reason)
+            self._report(i, _S, reason)
         else:
-            self._set(i, False, _R, "pushing a small box" if pushing else "moving forward")
+            self._report(i, _R, "pushing a small box" if pushing else "moving forward")
         return reward
 
     def _forward(self, i: int) -> float:
@@ -507,9 +494,9 @@ class AbstractBoxPushingEnv(MacroEnv):
             reason = "pushed the big box alone"
         self._rx[i], self._ry[i] = x, y
         if reward:
-            self._set(i, True, _F, reason)
+            self._report(i, _F, reason)
         else:
-            self._set(i, True, _S, reason or "moved forward")
+            self._report(i, _S, reason or "moved forward")
         return reward
 
     # ---------------------------------------------------------------- render

@@ -226,8 +226,9 @@ class AbstractCaptureTargetEnv(MacroEnv):
             self._last = [(-1, -1) if g is None else
                           (check_int_range("goal x", g[0], 0, n - 1),
                            check_int_range("goal y", g[1], 0, n - 1)) for g in goals]
+        ready = self.ready()
         for i in (0, 1):
-            if self._mac_done[i]:
+            if ready[i]:
                 self._obs[i] = self._observe(i)
         return dict(zip(self.possible_agents, self._obs))
 
@@ -247,19 +248,14 @@ class AbstractCaptureTargetEnv(MacroEnv):
         return x[0] == x[1] == x[2] and y[0] == y[1] == y[2]
 
     def _world_step(self, chosen: list[int | None]) -> float:
-        cur = self._cur_mac
-        done, status, reason = self._mac_done, self._mac_status, self._mac_reason
+        cur, report = self._cur_mac, self._report
         for i in (0, 1):  # 1. the robots move
             a = cur[i]
             if self._primitive:
                 self._move(i, a)
-                done[i] = True
-                status[i] = _S
-                reason[i] = PRIMITIVE_ACTIONS[a]
+                report(i, _S, PRIMITIVE_ACTIONS[a])
             elif a == 1:
-                done[i] = True
-                status[i] = _S
-                reason[i] = "stayed"
+                report(i, _S, "stayed")
             else:
                 self._move_to_target(i)
         reward = 0.0
@@ -285,9 +281,7 @@ class AbstractCaptureTargetEnv(MacroEnv):
             self._last[i] = (x[2], y[2])
         gx, gy = self._last[i]
         if gx < 0:
-            self._mac_done[i] = True
-            self._mac_status[i] = _F
-            self._mac_reason[i] = "the target was never seen"
+            self._report(i, _F, "the target was never seen")
             return
         n = self.grid_size
         key = ((x[i] * n + y[i]) * n + gx) * n + gy
@@ -297,13 +291,9 @@ class AbstractCaptureTargetEnv(MacroEnv):
         d = moves[0] if len(moves) == 1 else moves[int(self._u.next() * len(moves))]
         self._move(i, d)
         if x[i] == gx and y[i] == gy:
-            self._mac_done[i] = True
-            self._mac_status[i] = _S
-            self._mac_reason[i] = "reached the last seen target cell"
+            self._report(i, _S, "reached the last seen target cell")
         else:
-            self._mac_done[i] = False
-            self._mac_status[i] = _R
-            self._mac_reason[i] = "moving to the last seen target cell"
+            self._report(i, _R, "moving to the last seen target cell")
 
     # ---------------------------------------------------------------- render
     def _render_frame(self) -> np.ndarray:

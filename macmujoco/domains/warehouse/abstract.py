@@ -244,8 +244,7 @@ class AbstractWarehouseEnv(MacroEnv):
 
     # ------------------------------------------------------------------ step
     def _world_step(self, chosen: list[int | None]) -> float:
-        cur = self._cur_mac
-        done, status, reason = self._mac_done, self._mac_status, self._mac_reason
+        cur, report = self._cur_mac, self._report
         reward = TICK_REWARD
         v = self.turtlebot_speed
         # 1. TurtleBots, 0 then 1
@@ -259,24 +258,22 @@ class AbstractWarehouseEnv(MacroEnv):
                 self._tx[i], self._ty[i] = gx, gy
                 self._station[i] = st
                 if a != GET_TOOL:
-                    done[i], status[i] = True, _S
-                    reason[i] = "at the workshop spot" if a == GO_TO_WS else "at the tool-room spot"
+                    status = _S
+                    why = "at the workshop spot" if a == GO_TO_WS else "at the tool-room spot"
                 else:
                     w = self._wait[i] = self._wait[i] + 1
                     if w > GET_TOOL_WAIT:
                         self._wait[i] = 0
-                        done[i], status[i] = True, _T
-                        reason[i] = f"no tool after {GET_TOOL_WAIT + 1} ticks of waiting"
+                        status, why = _T, f"no tool after {GET_TOOL_WAIT + 1} ticks of waiting"
                     else:
-                        done[i], status[i], reason[i] = False, _R, "waiting at the table"
+                        status, why = _R, "waiting at the table"
             else:
                 f = v / d
                 self._tx[i], self._ty[i] = x + f * dx, y + f * dy
                 self._heading[i] = math.atan2(dy, dx)
                 self._wait[i] = 0
-                done[i], status[i] = False, _R
-                reason[i] = ("driving to the workshop", "driving to the tool room",
-                             "driving to the table")[a]
+                status, why = _R, ("driving to the workshop", "driving to the tool room",
+                                   "driving to the table")[a]
             # a hand-over to the human: Go_to_WS at the workshop spot
             if a == GO_TO_WS and st == self._station[i] and not self._h_got:
                 need = 1 << self._h_step
@@ -284,7 +281,8 @@ class AbstractWarehouseEnv(MacroEnv):
                     self._basket[i] &= ~need
                     self._h_got = True
                     reward += DELIVERY_REWARD
-                    reason[i] = f"handed tool {self._h_step} to the human"
+                    why = f"handed tool {self._h_step} to the human"
+            report(i, status, why)
         # 2. the Fetch
         reward += self._fetch_tick(chosen[2])
         # 3. the task ends with the last tool
@@ -300,53 +298,48 @@ class AbstractWarehouseEnv(MacroEnv):
 
     def _fetch_tick(self, new: int | None) -> float:
         a = self._cur_mac[2]
-        done, status, reason = self._mac_done, self._mac_status, self._mac_reason
+        report = self._report
         if new is not None:
             if a == WAIT_T:
-                done[2], status[2], reason[2] = True, _S, "waited"
+                report(2, _S, "waited")
                 return 0.0
             if a == PASS_0 or a == PASS_1:
                 t = a - PASS_0
                 self._f_left = PASS_TICKS - 1
                 self._f_ok = self._station[t] == AT_TABLE and self._wait[t] >= 1
-                done[2], status[2] = False, _R
-                reason[2] = "passing a tool" if self._f_ok else \
-                    f"passing: turtlebot_{t} was not waiting at the start"
+                report(2, _R, "passing a tool" if self._f_ok else
+                       f"passing: turtlebot_{t} was not waiting at the start")
                 return 0.0
             self._f_left = SEARCH_TICKS - 1
-            done[2], status[2], reason[2] = False, _R, "searching"
+            report(2, _R, "searching")
             return 0.0
         self._f_left -= 1
         if self._f_left > 0:
             return 0.0
-        done[2] = True
         if a == PASS_0 or a == PASS_1:
             t = a - PASS_0
             if self._f_ok and self._wait[t] >= 1:
                 self._wait[t] = 0
-                self._mac_done[t] = True
                 if self._table:
                     k = self._table.pop(0)
                     self._basket[t] |= 1 << k
-                    status[2], reason[2] = _S, f"passed tool {k} to turtlebot_{t}"
-                    self._mac_status[t], self._mac_reason[t] = _S, f"received tool {k}"
+                    report(2, _S, f"passed tool {k} to turtlebot_{t}")
+                    report(t, _S, f"received tool {k}")
                 else:
-                    status[2], reason[2] = _F, "no tool on the table"
-                    self._mac_status[t] = _F
-                    self._mac_reason[t] = "the Fetch passed from an empty table"
+                    report(2, _F, "no tool on the table")
+                    report(t, _F, "the Fetch passed from an empty table")
                 return 0.0
-            status[2] = _F
-            reason[2] = f"turtlebot_{t} was not waiting at the table"
+            report(2, _F, f"turtlebot_{t} was not waiting at the table")
             return FAILED_PASS_PENALTY
         k = a - SEARCH_0
         if len(self._table) >= TABLE_CAPACITY:
-            status[2], reason[2] = _F, "table full: frozen"
+            report(2, _F, "table full: frozen")
         elif self._found >> k & 1:
-            status[2], reason[2] = _F, f"tool {k} was already found"
+            report(2, _F, f"tool {k} was already found")
         else:
             self._found |= 1 << k
             self._table.append(k)
-            status[2], reason[2] = _S, f"found tool {k}"
+            report(2, _S, f"found tool {k}")
         return 0.0
 
     # ---------------------------------------------------------------- render
