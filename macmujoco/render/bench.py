@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import tempfile
 import time
@@ -13,6 +15,7 @@ import numpy as np
 from macmujoco.render.overlay import AgentLabel, draw_overlay
 from macmujoco.render.renderer import OffscreenRenderer
 from macmujoco.render.video import VideoWriter
+from macmujoco.sim.compose import WorldBuilder
 
 
 def measure_render_fps(model: mujoco.MjModel, data: mujoco.MjData, width: int, height: int,
@@ -89,8 +92,6 @@ def measure_render_cost(model: mujoco.MjModel, data: mujoco.MjData, width: int, 
 
 def _arena() -> tuple[mujoco.MjModel, mujoco.MjData]:
     """Two TurtleBots in a 4 m x 4 m walled arena (the sim benchmark's scene)."""
-    from macmujoco.sim.compose import WorldBuilder
-
     builder = WorldBuilder(size=(4.0, 4.0))
     builder.add_robot("tb0", (1.0, 1.0, 0.0))
     builder.add_robot("tb1", (3.0, 1.5, 1.57))
@@ -102,9 +103,6 @@ def _arena() -> tuple[mujoco.MjModel, mujoco.MjData]:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m macmujoco.render``: render fps of the two-TurtleBot arena (JSON)."""
-    import argparse
-    import json
-
     p = argparse.ArgumentParser(prog="python -m macmujoco.render",
                                 description="Offscreen render fps (render + overlay + MP4).")
     p.add_argument("--frames", type=int, default=200, help="frames per measurement")

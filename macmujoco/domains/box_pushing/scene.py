@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import mujoco
+from dm_control import mjcf
 
 from macmujoco.domains.box_pushing.grid import Grid, yaw_of_heading
 from macmujoco.domains.box_pushing.spec import Layout, layout
@@ -92,7 +93,6 @@ def robot_thrust(model: mujoco.MjModel, prefix: str = "tb0") -> float:
 @dataclass(frozen=True)
 class SceneSpec:
     """Geometry and masses of one Box Pushing scene (metres, kilograms)."""
-
     grid: Grid
     layout: Layout
     small_box_side: float
@@ -209,7 +209,6 @@ def _filter_robot_collisions(frame) -> None:
 
 def _add_box(b: WorldBuilder, prefix: str, size: tuple[float, float, float], mass: float,
              xy: tuple[float, float], rgba: tuple[float, ...]) -> None:
-    from dm_control import mjcf
 
     model = mjcf.RootElement(model=prefix)
     body = model.worldbody.add("body", name="box")
@@ -226,7 +225,6 @@ class BoxPushingWorld:
     :class:`~macmujoco.domains.box_pushing.macros.BoxWorld` view): the grid, the two
     robots, the boxes' poses and geoms, and the queries planned on them. The env owns
     one and hands it, never itself, to its controllers."""
-
     def __init__(self, sim: Simulation, spec: SceneSpec) -> None:
         m, idx = sim.model, sim.index
         self.sim = sim

@@ -29,8 +29,9 @@ from dm_control import mjcf
 
 from macmujoco.checks import check_vector
 from macmujoco.sim.compose import WorldBuilder
-from macmujoco.sim.fetch import Fetch
+from macmujoco.sim.fetch import Fetch, reset_with_fetch
 from macmujoco.sim.robots import TurtleBot
+from macmujoco.sim.scenes import ControllerScene
 
 #: tool name -> (MJCF asset, height of its origin above the surface it rests on, m).
 TOOLS: dict[str, tuple[str, float]] = {
@@ -60,7 +61,6 @@ class ToolStation:
     (facing the way the Fetch faces) to be handed a tool; ``table_height``;
     ``table``: the table's prefix.
     """
-
     fetch: str
     fetch_pose: tuple[float, float, float]
     tools: tuple[str, ...]
@@ -195,9 +195,6 @@ def jitter_tools(sim: Any, station: ToolStation, rng: np.random.Generator) -> No
 
 
 def _controller_scene(tool: str, seed: int, start: Any) -> Any:
-    from macmujoco.sim.fetch import reset_with_fetch
-    from macmujoco.sim.scenes import ControllerScene
-
     fetch_pose = (0.8, 1.5, 0.0)
     if start is not None:
         if isinstance(start, str):
