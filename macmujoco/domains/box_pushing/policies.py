@@ -16,9 +16,9 @@ It reads only what every backend provides (``infos`` and the env's public
   instead of 37 at N = 30) and equal at 8 and 10. Robots do not interact before the
   joint push on the reference grid (they pass through each other, and boxes move only
   when an episode is ending), so the per-robot fastest plans make the joint optimum:
-  ``tests/test_abstract_box_pushing.py`` checks the script against a breadth-first
-  search over every penalty-free joint macro-action sequence at 4 x 4 and 6 x 6, and
-  per robot against a search over its own sequences up to 20 x 20.
+  ``tests/domains/box_pushing/test_box_pushing_abstract.py`` checks the script against
+  a breadth-first search over every penalty-free joint macro-action sequence at 4 x 4
+  and 6 x 6, and per robot against a search over its own sequences up to 20 x 20.
   Ticks on the reference grid: 4 (N = 4), 6 (N = 6), 10 (N = 8), 13 (N = 10),
   16 (N = 12). On the MuJoCo backend Move_to drives shortest paths, so the plan is
   Move_to_big_box(i) alone.
