@@ -47,3 +47,11 @@ def check_vector(name: str, value: Any, n: int, what: str) -> tuple[float, ...]:
     if not all(math.isfinite(v) for v in vals):
         raise ValueError(f"{name}={value!r} must be finite ({what})")
     return vals
+
+
+def check_probability(name: str, value: Any) -> float:
+    """Return ``value`` as a float if it is a probability in [0, 1], else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not 0.0 <= float(value) <= 1.0:
+        raise ValueError(f"{name}={value!r} must be a probability in [0, 1]")
+    return float(value)

@@ -116,16 +116,9 @@ from macmujoco.domains.box_pushing.spec import (
     _B_MATE,
     _B_SMALL,
     _B_WALL,
-    _DX,
-    _DY,
-    _F,
-    _INF,
     _LEFT,
-    _PRIMITIVE_OP,
     _PUSH,
-    _R,
     _RIGHT,
-    _S,
     _STAY,
     BIG_BOX_REWARD,
     EAST,
@@ -144,6 +137,14 @@ from macmujoco.domains.box_pushing.spec import (
     layout,
 )
 from macmujoco.envs.base import MacroEnv
+from macmujoco.status import Status
+
+_S, _F, _R = Status.SUCCEEDED, Status.FAILED, Status.RUNNING
+#: cell steps of the headings (0 north, 1 east, 2 south, 3 west)
+_DX = (0, 1, 0, -1)
+_DY = (1, 0, -1, 0)
+_INF = float("inf")
+_PRIMITIVE_OP = (_PUSH, _LEFT, _RIGHT, _STAY)
 
 
 class AbstractBoxPushingEnv(MacroEnv):

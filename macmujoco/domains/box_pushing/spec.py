@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from macmujoco.checks import check_int_range
-from macmujoco.status import Status
 
 MACRO_ACTIONS = (
     "Move_to_small_box(0)", "Move_to_small_box(1)", "Move_to_big_box(0)",
@@ -25,15 +24,11 @@ WALL = BOUNDARY
 OBS_NAMES = ("small box", "big box", "empty", "wall", "teammate")
 #: headings: 0 north, 1 east, 2 south, 3 west
 NORTH, EAST, SOUTH, WEST = range(4)
-_DX = (0, 1, 0, -1)
-_DY = (1, 0, -1, 0)
 #: turning cost of the greedy Move_to planner, ``TURN_COST[heading][direction]``
 TURN_COST = tuple(tuple((0.0, 0.1, 0.2, 0.1)[(d - h) % 4] for d in range(4))
                   for h in range(4))
-_INF = float("inf")
 # internal operation codes: 0-3 Move_to waypoint k, 4 forward, 5 left, 6 right, 7 stay
 _PUSH, _LEFT, _RIGHT, _STAY = 4, 5, 6, 7
-_PRIMITIVE_OP = (_PUSH, _LEFT, _RIGHT, _STAY)
 #: macro-action index of the two big-box spots' Move_to (their last-reached waypoints)
 BIG_SPOTS = (2, 3)
 HIT_PENALTY = -5.0
@@ -44,7 +39,6 @@ MIN_SIZE, MAX_SIZE = 4, 30
 #: default horizons of the reference code
 MACRO_HORIZON, PRIMITIVE_HORIZON = 100, 50
 
-_S, _F, _R = Status.SUCCEEDED, Status.FAILED, Status.RUNNING
 
 
 def _readonly(v: np.ndarray) -> np.ndarray:

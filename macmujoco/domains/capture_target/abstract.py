@@ -88,27 +88,26 @@ import numpy as np
 
 from macmujoco.abstract.canvas import GRID, RED, ROBOT_COLORS, Canvas
 from macmujoco.abstract.uniforms import Uniforms
-from macmujoco.checks import check_int_range
+from macmujoco.checks import check_int_range, check_probability
 from macmujoco.domains.capture_target.spec import (
-    _DX,
-    _DY,
-    _F,
-    _R,
-    _S,
-    _SIDEWAYS,
     CAPTURE_REWARD,
+    DX,
+    DY,
     MACRO_ACTIONS,
     MAX_SIZE,
     MIN_SIZE,
     PRIMITIVE_ACTIONS,
+    SIDEWAYS,
     STAY,
     UNSEEN,
-    _check_probability,
     greedy_moves,
     obs_high,
     obs_scale,
 )
 from macmujoco.envs.base import MacroEnv
+from macmujoco.status import Status
+
+_S, _F, _R = Status.SUCCEEDED, Status.FAILED, Status.RUNNING
 
 
 class AbstractCaptureTargetEnv(MacroEnv):
@@ -133,8 +132,8 @@ class AbstractCaptureTargetEnv(MacroEnv):
                  render_mode: str | None = None) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
         self.grid_size = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
-        self.flicker = _check_probability("flicker", flicker)
-        self.noise = _check_probability("noise", noise)
+        self.flicker = check_probability("flicker", flicker)
+        self.noise = check_probability("noise", noise)
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         #: divisor of the observed coordinates (N macro, (N - 1) / 2 primitive)
@@ -238,10 +237,10 @@ class AbstractCaptureTargetEnv(MacroEnv):
         if d != STAY:
             u = self._u.next()
             if u < self.noise:
-                d = _SIDEWAYS[d][0 if u < 0.5 * self.noise else 1]
+                d = SIDEWAYS[d][0 if u < 0.5 * self.noise else 1]
             n = self.grid_size
-            self._x[k] = (self._x[k] + _DX[d]) % n
-            self._y[k] = (self._y[k] + _DY[d]) % n
+            self._x[k] = (self._x[k] + DX[d]) % n
+            self._y[k] = (self._y[k] + DY[d]) % n
 
     def _captured(self) -> bool:
         x, y = self._x, self._y
@@ -266,8 +265,8 @@ class AbstractCaptureTargetEnv(MacroEnv):
             d = int(self._u.next() * 5.0)
             if d != STAY:
                 n = self.grid_size
-                self._x[2] = (self._x[2] + _DX[d]) % n
-                self._y[2] = (self._y[2] + _DY[d]) % n
+                self._x[2] = (self._x[2] + DX[d]) % n
+                self._y[2] = (self._y[2] + DY[d]) % n
                 if self._captured():
                     self._terminated = True
                     reward = CAPTURE_REWARD

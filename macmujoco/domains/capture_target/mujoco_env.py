@@ -98,7 +98,7 @@ from typing import Any
 
 import numpy as np
 
-from macmujoco.checks import check_int_range
+from macmujoco.checks import check_int_range, check_probability
 from macmujoco.controllers.mobile import Stay
 from macmujoco.domains.capture_target.macros import CellStep, ChaseTarget
 from macmujoco.domains.capture_target.scene import (
@@ -111,8 +111,11 @@ from macmujoco.domains.capture_target.scene import (
     cell_of,
 )
 from macmujoco.domains.capture_target.spec import (
+    DX,
+    DY,
     MACRO_ACTIONS,
     PRIMITIVE_ACTIONS,
+    SIDEWAYS,
     UNSEEN,
     obs_high,
     obs_scale,
@@ -127,20 +130,9 @@ CAPTURE_REWARD = 1.0
 CAPTURE_RADIUS = CELL / math.sqrt(2.0)
 #: target moves are refused when their path passes this close (m) to a robot centre
 TARGET_BLOCK = TurtleBot.body_radius + PUCK_RADIUS + 0.05
-#: direction index -> cell offset (up, down, left, right, stay), as the abstract backend
-_DX = (0, 0, -1, 1, 0)
-_DY = (1, -1, 0, 0, 0)
-_SIDEWAYS = ((2, 3), (2, 3), (0, 1), (0, 1), (4, 4))
 _MACRO_STAY = 1  # macro 0 is Move_to_Target
 _STAY = 4
 _S, _F, _R, _T = Status.SUCCEEDED, Status.FAILED, Status.RUNNING, Status.TIMED_OUT
-
-
-def _check_probability(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not 0.0 <= float(value) <= 1.0:
-        raise ValueError(f"{name}={value!r} must be a probability in [0, 1]")
-    return float(value)
 
 
 def _check_length(name: str, value: float, lo: float, hi: float) -> float:
@@ -194,8 +186,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every)
         self.grid_size = n = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
-        self.flicker = _check_probability("flicker", flicker)
-        self.noise = _check_probability("noise", noise)
+        self.flicker = check_probability("flicker", flicker)
+        self.noise = check_probability("noise", noise)
         self.capture_radius = _check_length("capture_radius", capture_radius, 0.3, 0.5)
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
@@ -306,7 +298,7 @@ class CaptureTargetEnv(MujocoMacroEnv):
     def _move_target(self) -> None:
         d = int(self._np_random.random() * 5.0)
         cx, cy = self._tcell
-        nx, ny = cx + _DX[d], cy + _DY[d]
+        nx, ny = cx + DX[d], cy + DY[d]
         n = self.grid_size
         if d != _STAY and 0 <= nx < n and 0 <= ny < n:
             ax, ay = cell_centre(cx, cy)
@@ -325,14 +317,14 @@ class CaptureTargetEnv(MujocoMacroEnv):
             return d
         u = self._np_random.random()
         if u < self.noise:
-            return _SIDEWAYS[d][0 if u < 0.5 * self.noise else 1]
+            return SIDEWAYS[d][0 if u < 0.5 * self.noise else 1]
         return d
 
     def _start_primitive(self, i: int, a: int) -> None:
         d = self._slip(a)
         self._move_dir[i] = d
         cx, cy = self.robot_cell(i)
-        nx, ny = cx + _DX[d], cy + _DY[d]
+        nx, ny = cx + DX[d], cy + DY[d]
         sim = self.sim
         if d == _STAY or not (0 <= nx < self.grid_size and 0 <= ny < self.grid_size):
             self._move_goal[i] = None if d == _STAY else (-1, -1)

@@ -7,29 +7,17 @@ The dynamics that use them are specified in :mod:`macmujoco.domains.capture_targ
 
 from __future__ import annotations
 
-import numpy as np
-
-from macmujoco.status import Status
-
 MACRO_ACTIONS = ("Move_to_Target", "Stay")
 PRIMITIVE_ACTIONS = ("up", "down", "left", "right", "stay")
 UP, DOWN, LEFT, RIGHT, STAY = range(5)
-_DX = (0, 0, -1, 1, 0)
-_DY = (1, -1, 0, 0, 0)
+DX = (0, 0, -1, 1, 0)
+DY = (1, -1, 0, 0, 0)
 #: the two sideways slips of each move direction
-_SIDEWAYS = ((LEFT, RIGHT), (LEFT, RIGHT), (UP, DOWN), (UP, DOWN), (STAY, STAY))
+SIDEWAYS = ((LEFT, RIGHT), (LEFT, RIGHT), (UP, DOWN), (UP, DOWN), (STAY, STAY))
 CAPTURE_REWARD = 1.0
 UNSEEN = -1.0
 MIN_SIZE, MAX_SIZE = 3, 30
 
-_S, _F, _R = Status.SUCCEEDED, Status.FAILED, Status.RUNNING
-
-
-def _check_probability(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-            or not 0.0 <= float(value) <= 1.0:
-        raise ValueError(f"{name}={value!r} must be a probability in [0, 1]")
-    return float(value)
 
 
 def obs_scale(grid_size: int, actions: str) -> float:
@@ -63,7 +51,7 @@ def greedy_moves(x: int, y: int, gx: int, gy: int, n: int, *, wrap: bool = True
     best = -1
     out: list[int] = []
     for d in (UP, DOWN, LEFT, RIGHT, STAY):
-        cx, cy = x + _DX[d], y + _DY[d]
+        cx, cy = x + DX[d], y + DY[d]
         if wrap:
             cx %= n
             cy %= n

@@ -82,11 +82,7 @@ import numpy as np
 from macmujoco.abstract.canvas import BLACK, RED, ROBOT_COLORS, Canvas
 from macmujoco.checks import check_choice
 from macmujoco.domains.warehouse.spec import (
-    _F,
     _FETCH_OBS,
-    _R,
-    _S,
-    _T,
     _TURTLEBOT_OBS,
     AT_TABLE,
     AT_TR,
@@ -127,6 +123,9 @@ from macmujoco.domains.warehouse.spec import (
     turtlebot_obs_index,
 )
 from macmujoco.envs.base import MacroEnv
+from macmujoco.status import Status
+
+_S, _F, _R, _T = Status.SUCCEEDED, Status.FAILED, Status.RUNNING, Status.TIMED_OUT
 
 
 class AbstractWarehouseEnv(MacroEnv):

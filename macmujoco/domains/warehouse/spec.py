@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from macmujoco.status import Status
-
 TURTLEBOT_ACTIONS = ("Go_to_WS", "Go_to_TR", "Get_Tool")
 FETCH_ACTIONS = ("Wait_T", "Pass_to_T(0)", "Pass_to_T(1)",
                  "Search_Tool(0)", "Search_Tool(1)", "Search_Tool(2)")
@@ -49,7 +47,6 @@ OBS_READY = slice(11, 13)
 FETCH_OBS_READY = slice(0, 2)
 FETCH_OBS_BESIDE = (2, 3)
 
-_S, _F, _R, _T = Status.SUCCEEDED, Status.FAILED, Status.RUNNING, Status.TIMED_OUT
 
 
 def _frozen(values) -> np.ndarray:
