@@ -1,11 +1,10 @@
-"""The paper's reference dynamics behind the shared API (``backend="abstract"``).
+"""What the abstract backends (the paper's reference dynamics, ``backend="abstract"``)
+share: :mod:`~macmujoco.abstract.canvas`, the numpy drawing of their ``rgb_array``
+renders, and :mod:`~macmujoco.abstract.uniforms`, buffered random numbers.
 
-* :mod:`~macmujoco.domains.box_pushing.abstract`: Box Pushing grid (macro and primitive).
-* :mod:`~macmujoco.domains.capture_target.abstract`: Capture Target torus (flicker, slip noise).
-* :mod:`~macmujoco.domains.warehouse.abstract`: Warehouse Tool Delivery kinematic room.
-* :mod:`~macmujoco.abstract.canvas`: the numpy drawing used by their ``rgb_array``
-  renders; :mod:`~macmujoco.abstract.uniforms`: buffered random numbers.
-
-Create them with ``macmujoco.make(ENV_ID, backend="abstract", ...)``. Each module's
-docstring specifies its dynamics, tick order, observation encodings and global state.
+The backends themselves live with their domains:
+:mod:`macmujoco.domains.box_pushing.abstract`,
+:mod:`macmujoco.domains.capture_target.abstract` and
+:mod:`macmujoco.domains.warehouse.abstract`; create them with
+``macmujoco.make(ENV_ID, backend="abstract", ...)``.
 """
