@@ -54,26 +54,12 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from macmujoco.checks import INT_TYPES, check_choice, check_int_range
 from macmujoco.errors import EpisodeOverError
 from macmujoco.status import Status
 
-_INT_TYPES = (int, np.integer)
 ACTION_KINDS = ("macro", "primitive")
-
-
-def check_choice(name: str, value: Any, allowed: tuple | list) -> None:
-    """Raise a ValueError naming ``value`` and the allowed values if it is not one."""
-    if value not in allowed:
-        raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
-
-
-def check_int_range(name: str, value: Any, lo: int, hi: int) -> int:
-    """Return ``value`` as int if it is an integer in [lo, hi], else raise ValueError."""
-    if isinstance(value, bool) or not isinstance(value, _INT_TYPES):
-        raise ValueError(f"{name}={value!r} must be an integer in [{lo}, {hi}]")
-    if not lo <= value <= hi:
-        raise ValueError(f"{name}={value!r} is out of range; allowed: integers in [{lo}, {hi}]")
-    return int(value)
+_RUNNING = Status.RUNNING
 
 
 class MacroEnv(ParallelEnv, abc.ABC):
@@ -90,10 +76,10 @@ class MacroEnv(ParallelEnv, abc.ABC):
 
     * ``_world_reset(rng)``: put the world in its initial state.
     * ``_world_step(chosen)``: advance one tick. ``chosen[i]`` is the new action of a
-      ready agent, or ``None`` when agent i's macro-action keeps running. Must fill
-      ``self._mac_done[i]``, ``self._mac_status[i]`` (a :class:`Status`) and
-      ``self._mac_reason[i]`` for every agent, set ``self._terminated`` when the task
-      is solved, and return the team reward of the tick (float).
+      ready agent, or ``None`` when agent i's macro-action keeps running. Must report
+      how every agent's macro-action stands with ``self._report(i, status, reason)``
+      (a :class:`Status` and why), set ``self._terminated`` when the task is solved,
+      and return the team reward of the tick (float).
     * ``_observe(i)``: the fresh macro-observation of agent i (float32 array; the base
       class makes it read-only, so return a new or cached array, not a buffer you
       write into later).
@@ -158,6 +144,22 @@ class MacroEnv(ParallelEnv, abc.ABC):
         self.tick = 0
         self.episode_return = 0.0
 
+    def _episode_state(self) -> tuple:
+        """The episode's state held here (macro-action bookkeeping, frozen observations
+        and masks, tick, return), for a subclass's ``snapshot``."""
+        return (tuple(self._mac_done), tuple(self._mac_status), tuple(self._mac_reason),
+                tuple(self._cur_mac), tuple(self._mac_ticks), tuple(self._obs),
+                tuple(self._masks), self._terminated, self._over, self.tick,
+                self.episode_return, tuple(self.agents))
+
+    def _restore_episode_state(self, state: tuple) -> None:
+        """Put back what :meth:`_episode_state` returned."""
+        (done, status, reason, cur, ticks, obs, masks, self._terminated, self._over,
+         self.tick, self.episode_return, agents) = state
+        self._mac_done, self._mac_status, self._mac_reason = list(done), list(status), list(reason)
+        self._cur_mac, self._mac_ticks = list(cur), list(ticks)
+        self._obs, self._masks, self.agents = list(obs), list(masks), list(agents)
+
     def observation_space(self, agent: str) -> spaces.Box:
         self._agent_index(agent)
         return self._obs_spaces[agent]
@@ -194,6 +196,14 @@ class MacroEnv(ParallelEnv, abc.ABC):
     def _mask(self, i: int) -> np.ndarray:
         return self._full_masks[i]
 
+    def _report(self, i: int, status: Status, reason: str) -> None:
+        """``_world_step``'s report of agent ``i``'s macro-action after the tick:
+        ``status`` is RUNNING or final (then it terminated: ``infos``' ``mac_done``),
+        ``reason`` says why (``mac_reason``)."""
+        self._mac_done[i] = status is not _RUNNING
+        self._mac_status[i] = status
+        self._mac_reason[i] = reason
+
     @abc.abstractmethod
     def _render_frame(self) -> np.ndarray:
         """Implemented by each domain (see the class docstring)."""
@@ -202,7 +212,7 @@ class MacroEnv(ParallelEnv, abc.ABC):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; ``seed`` (int >= 0) makes it reproducible bitwise."""
         if seed is not None:
-            if isinstance(seed, bool) or not isinstance(seed, _INT_TYPES) or seed < 0:
+            if isinstance(seed, bool) or not isinstance(seed, INT_TYPES) or seed < 0:
                 raise ValueError(f"seed={seed!r} must be a non-negative integer or None")
             self._rng = np.random.default_rng(int(seed))
         elif self._rng is None:
