@@ -1,6 +1,6 @@
 """Videos of greedy episodes of a trained learner, with the standard rollout overlay.
 
-The episode is recorded by :func:`macmujoco.render.recording.record_video` (the same
+The episode is recorded by :func:`macmujoco.policies.recording.record_video` (the same
 code as ``macmujoco rollout``) with the learner acting greedily as a policy
 (:class:`learners.rollout.GreedyPolicy`). On MuJoCo backends frames are also captured
 inside every decision tick and the video plays in simulated real time; on abstract
@@ -16,7 +16,7 @@ from typing import Any
 from learners.config import Config
 from learners.rollout import VIDEO_STREAM, GreedyPolicy, derive_seed
 from learners.train import make_env
-from macmujoco.render.recording import record_video
+from macmujoco.policies.recording import record_video
 from macmujoco.render.video import check_video_path
 
 

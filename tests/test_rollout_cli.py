@@ -16,7 +16,7 @@ from macmujoco.cli import main
 from macmujoco.cli.options import parse_env_options, parse_value
 from macmujoco.envs.base import MacroEnv
 from macmujoco.policies import POLICIES, Policy, discounted_return, make_policy
-from macmujoco.render.recording import FrameSink, frames_per_tick, record_episode
+from macmujoco.policies.recording import FrameSink, frames_per_tick, record_episode
 from macmujoco.status import Status
 
 BLUE = (0, 0, 200)

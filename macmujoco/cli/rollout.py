@@ -4,7 +4,7 @@
 
 Per episode it prints the ticks, the return and the discounted returns for gamma 0.95
 and 0.98 (sum over decision ticks t = 0, 1, ... of gamma^t r_t); ``--json PATH`` writes
-them. With ``--video`` the first episode is rendered (:func:`macmujoco.render.recording.
+them. With ``--video`` the first episode is rendered (:func:`macmujoco.policies.recording.
 record_video`) with the standard overlay: each agent's macro-action and status, the tick
 and the return. For MuJoCo environments whose simulation exposes control hooks
 (``env.sim.control_hooks``) frames are also captured inside each decision tick, so the
@@ -53,7 +53,7 @@ def build_env(env_id: str, backend: str, options: dict[str, Any], *, render: boo
 
     ``size`` (width, height px) and ``camera`` are passed to the env when its constructor
     takes ``render_size`` and ``camera`` (the MuJoCo backends); a size the env cannot take
-    is applied by scaling its frames (:func:`macmujoco.render.recording.fit_frame`), a
+    is applied by scaling its frames (:func:`macmujoco.policies.recording.fit_frame`), a
     camera it cannot take raises. Unknown options raise a ValueError listing the env's
     options.
     """
@@ -114,7 +114,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    from macmujoco.render.recording import record_video
+    from macmujoco.policies.recording import record_video
     from macmujoco.render.renderer import parse_size
     from macmujoco.render.video import check_video_path
 

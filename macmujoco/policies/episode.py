@@ -4,7 +4,7 @@ A policy is anything with ``reset(seed=...)`` and ``act(obs, infos) -> actions``
 scripted policies of :mod:`macmujoco.policies`, a learner acting greedily
 (:class:`learners.rollout.GreedyPolicy`), or exploring while its ticks are recorded for
 training (:func:`learners.rollout.recorded_episode`). :func:`run_episode` runs one
-episode of it for ``macmujoco rollout``, videos (:mod:`macmujoco.render.recording`),
+episode of it for ``macmujoco rollout``, videos (:mod:`macmujoco.policies.recording`),
 training, the greedy evaluations of training and ``macmujoco eval``, the scripted
 optimum and the benchmarks; :func:`discounted_return` is the paper's measure of it.
 Torch-free.
