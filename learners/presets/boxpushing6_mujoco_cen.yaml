@@ -1,21 +1,14 @@
 # Cen-DDRQN with Mac-JERTs and conditional target prediction on MuJoCo Box Pushing 6x6
 # (physics backend), gamma 0.95: the settings of quick.yaml (32 traces of 15 ticks, train
 # every 4 ticks, target sync every 500 ticks, epsilon 1.0 -> 0.1 over 1000 episodes) on
-# the physics backend. The figure of issue 5 (`python -m eval.bench.learning --backend
-# mujoco --grid 6 --target 0.9`) uses this preset. Measured (commit 7cb9340, 2 shared
-# cores, 2 runs at once, docs/results/learning_mujoco6.json): seeds 0, 1, 2 first reach
-# 90% of the physics scripted optimum (65.60) at episodes 1190, 1100, 160 (212, 196, 43 s
-# wall) and end at 65.60 after 1200 episodes (90-100% of the later evaluations >= 90%).
-# With epsilon over 1000 episodes (quick.yaml's) seed 0 reached it at episode 70 (16 s)
-# but seeds 1, 2 stayed on a small box (14.1) to 1000 / 380 episodes. Exploration is the
-# bottleneck: a uniformly random joint policy pushes the big box in 1 of 300 physics
-# episodes (5 of 1000 abstract); until one is in the replay nothing learns it.
-# With a 2 s decision tick (--set "env_options={decision_tick: 2.0}", optimum 81.0):
-# seeds 0, 1 reached 90% at episodes 330, 580 (78, 174 s), seed 2 not in 1200 (small box,
-# 16.8); docs/results/learning_mujoco6_cen_tick2.json.
-# Issue 13: traces start from the recurrent state stored while acting (trace_state
-# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
-# scaled_td), replay_capacity in ticks; figures above measured before that change.
+# the physics backend; the figure of `python -m eval.bench.learning --backend mujoco
+# --grid 6 --target 0.9` uses this preset. Exploration is the bottleneck: until a random
+# joint push of the big box is in the replay nothing learns it.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
+# Its earlier figures (old learners) were deleted; not re-measured yet.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6

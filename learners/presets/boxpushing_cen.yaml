@@ -3,15 +3,13 @@
 # every 15 ticks, target sync every 5000 ticks, epsilon 1.0 -> 0.1 over 4000 episodes,
 # no hysteresis (1.0), 15k episodes, horizon 100. Network: 32-neuron MLPs and an LSTM of
 # 64 (the paper uses 64-neuron MLPs only above 10x10: set mlp_sizes=[64,64] there).
-# Measured here (eval.bench.learning, abstract 10x10): the benchmark trains on whole
-# episodes (`--set trace_len=0 --set batch_size=16`), which keeps the recurrent state the
-# same in training and acting; 3 of 3 seeds then reach the optimum in 15-52 s
-# (docs/results/learning_abstract_boxpushing10.json).
-# Issue 13: as the reference: horizon as terminal (bootstrap_truncation false),
-# hysteresis max(h*delta, delta)^2 (negative TD errors weigh h^2), replay of 100k
-# ticks; traces start from the recurrent state stored while acting (trace_state
-# stored), so training computes the Q-values that acting used (the reference's
-# zero state: trace_state=zero). Figures above were measured before this change.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
+# Measured on the reference dynamics (learning_bp10_stored.json): seeds 0, 1, 2 reach
+# 95% of the optimum (77.32) at episodes 710, 250, 1060 (51, 15, 64 s wall on 2 shared
+# cores) and hold it for the next 100 episodes.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 10

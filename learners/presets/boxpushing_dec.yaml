@@ -2,15 +2,15 @@
 # (DOMAINS.md, "Learner settings"): Adam 1e-3, gamma 0.95, 32 traces of 4 ticks, train
 # every 5 ticks, target sync every 5000 ticks, epsilon 1.0 -> 0.1 and hysteresis
 # 0.2 -> 0.4 over 4000 episodes, 20k episodes, horizon 60, LSTM of 64 (authors' command).
-# Measured here (eval.bench.learning, abstract 10x10): with these short traces the
-# recurrent state starts at zero mid-episode, which acting never does, and Dec-HDDRQN
-# stayed far below the optimum; whole-episode batches learn: add
-# `--set trace_len=0 --set batch_size=16` (docs/results/learning_abstract_boxpushing10.json).
-# Issue 13: as the reference: horizon as terminal (bootstrap_truncation false),
-# hysteresis max(h*delta, delta)^2 (negative TD errors weigh h^2), replay of 100k
-# ticks; traces start from the recurrent state stored while acting (trace_state
-# stored), so training computes the Q-values that acting used (the reference's
-# zero state: trace_state=zero). Figures above were measured before this change.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
+# Measured on the reference dynamics (docs/results/README.md, "Learning"): with these
+# 32 x 4 traces Dec-HDDRQN did not reach 95% of the optimum (53.06) in 20000 episodes
+# (3 of 3 seeds stayed on a small box, 13.29), nor with the reference's zero state (2
+# seeds, 8000 episodes); with whole episodes (--set trace_len=0 --set batch_size=16) it
+# does: learning_bp10_whole.json.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 10

@@ -1,10 +1,9 @@
 # Dec-HDRQN with CERTs (primitive actions: Move_forward, Turn_left, Turn_right, Stay) on
 # Box Pushing 10x10: the same settings as boxpushing_dec, for the paper's MA-vs-PA claim.
-# Issue 13: as the reference: horizon as terminal (bootstrap_truncation false),
-# hysteresis max(h*delta, delta)^2 (negative TD errors weigh h^2), replay of 100k
-# ticks; traces start from the recurrent state stored while acting (trace_state
-# stored), so training computes the Q-values that acting used (the reference's
-# zero state: trace_state=zero). Figures above were measured before this change.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 10

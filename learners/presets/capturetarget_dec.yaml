@@ -2,11 +2,10 @@
 # network (MLP 32-32, LSTM 64, MLP 32) and gamma 0.95, with the authors' decentralized
 # optimisation settings (32 traces of 4 ticks, train every 5 ticks, hysteresis 0.2 -> 0.4
 # over the 4000-episode epsilon decay). Horizon 60 ticks.
-# Issue 13: as the reference: horizon as terminal (bootstrap_truncation false),
-# hysteresis max(h*delta, delta)^2 (negative TD errors weigh h^2), replay of 100k
-# ticks; traces start from the recurrent state stored while acting (trace_state
-# stored), so training computes the Q-values that acting used (the reference's
-# zero state: trace_state=zero). Figures above were measured before this change.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
 env: CaptureTarget-v0
 backend: abstract
 grid_size: 10

@@ -2,12 +2,10 @@
 # and conditional target prediction on the abstract Box Pushing 6x6 grid, a few minutes
 # on 2 cores; the final greedy episode is rendered in MuJoCo physics (video_backend), where
 # the same policy runs unchanged (same agents, observations and macro-actions).
-# Measured (learners at commit 7410af6, 2 shared cores): seeds 0, 1, 2, 3 first reach 95%
-# of the scripted optimum (81.0 at gamma 0.95) at episodes 560, 110, 110, 650 and end at
-# 81.0, 80.7, 80.7, 81.0; about 45 s of training (44 s CPU) plus the MuJoCo video.
-# Issue 13: traces start from the recurrent state stored while acting (trace_state
-# stored), hysteresis in the reference form max(h*delta, delta)^2 (hysteresis_form
-# scaled_td), replay_capacity in ticks; figures above measured before that change.
+# The paper's learner rules (issue 13): horizon as terminal (bootstrap_truncation false),
+# hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
+# traces from the recurrent state stored while acting (trace_state stored), replay in
+# ticks.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 6

@@ -1,9 +1,7 @@
 # Cen-DDRQN (conditional) on the MuJoCo Warehouse (physics backend): warehouse_cen's settings with a
 # schedule that fits physics speed: 1600 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
-# Measured (docs/results/learning_warehouse_mujoco_cen.json): seeds 0 and 1 first reached
-# 90% of the scripted return 254 at episodes 750 / 600 (1950 s / 1683 s wall, 2 cores
-# shared); final policies 240.2 / 237.0 over 20 greedy episodes, 248.2 / 239.0 at
-# turtlebot_speed 0.8 (scripted 260) without retraining.
+# Its earlier figures (14/5-value observations, old learners) were deleted; not
+# re-measured yet (about 30 minutes per seed on 2 shared cores).
 # Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
 # (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0

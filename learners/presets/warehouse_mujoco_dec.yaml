@@ -1,8 +1,7 @@
 # Dec-HDDRQN on the MuJoCo Warehouse (physics backend): warehouse_dec's settings with a
 # schedule that fits physics speed: 1200 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
-# Measured (docs/results/learning_warehouse_dec_and_abstract.json), seed 0: best greedy
-# evaluation 50 of 254 in 1200 episodes (2930 s), final policy -150: clearly worse than
-# Cen-DDRQN, as in the paper.
+# Its earlier figures (14/5-value observations, old learners) were deleted; not
+# re-measured yet.
 # Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
 # (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0
