@@ -8,7 +8,9 @@
 # hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
 # traces from the recurrent state stored while acting (trace_state stored), replay in
 # ticks.
-# Its earlier figures (old learners) were deleted; not re-measured yet.
+# Measured from scratch (learning_mujoco6_cen.json, 3 seeds, 2 at a time on 2 shared
+# cores): seeds 0 and 2 first reach 90% of the physics optimum (65.60) at episodes 580
+# and 530 (111 s, 98 s wall); seed 1 not in 1200 episodes (a small box, 14.10).
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
