@@ -16,9 +16,7 @@ MuJoCo fingerprints are bitwise only for one MuJoCo build on one CPU architectur
 
 from __future__ import annotations
 
-import argparse
 import hashlib
-import json
 from pathlib import Path
 from typing import Any
 
@@ -101,14 +99,10 @@ def all_hashes() -> dict[str, dict[str, Any]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--write", action="store_true",
-                    help=f"record the fingerprints of the current code into {DATA}")
-    args = ap.parse_args()
-    hashes = all_hashes()
-    if args.write:
-        DATA.write_text(json.dumps(hashes, indent=1, sort_keys=True) + "\n")
-    print(json.dumps(hashes, indent=1, sort_keys=True))
+    # run as `python -m tests.<module>` from the repository root
+    from tests.fingerprint_cli import record_cli
+
+    record_cli(__doc__, DATA, all_hashes)
 
 
 if __name__ == "__main__":

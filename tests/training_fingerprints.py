@@ -18,7 +18,6 @@ another) on one CPU architecture (x86-64 here).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import hashlib
 import json
@@ -91,14 +90,10 @@ def all_fingerprints() -> dict[str, Any]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--write", action="store_true",
-                    help=f"record the fingerprints of the current code into {DATA}")
-    args = ap.parse_args()
-    prints = all_fingerprints()
-    if args.write:
-        DATA.write_text(json.dumps(prints, indent=1, sort_keys=True) + "\n")
-    print(json.dumps(prints, indent=1, sort_keys=True))
+    # run as `python -m tests.<module>` from the repository root
+    from tests.fingerprint_cli import record_cli
+
+    record_cli(__doc__, DATA, all_fingerprints)
 
 
 if __name__ == "__main__":
