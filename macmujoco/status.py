@@ -21,6 +21,12 @@ class Status(str, Enum):
         return self in (Status.SUCCEEDED, Status.FAILED, Status.TIMED_OUT)
 
 
+#: how the reason of a macro-action that failed because its robot can no longer act
+#: begins: the base tipped over, the robot left the arena, the arm lost its grasp of
+#: the object it carried (:attr:`Outcome.fault`)
+FAULTS = ("tipped over", "left the arena", "lost grasp")
+
+
 class Outcome(NamedTuple):
     """How a macro-action stands, as its controller reports it (the value of
     ``Controller.update``, ``poll`` and ``interrupt``, and of ``Simulation.run_tick`` per
@@ -35,3 +41,13 @@ class Outcome(NamedTuple):
     @property
     def done(self) -> bool:
         return self.status.done
+
+    @property
+    def fault(self) -> str | None:
+        """The fault (one of :data:`FAULTS`) when it FAILED for one, else None."""
+        if self.status is not Status.FAILED:
+            return None
+        for f in FAULTS:
+            if self.reason.startswith(f):
+                return f
+        return None

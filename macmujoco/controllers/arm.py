@@ -49,7 +49,7 @@ from macmujoco.sim.kinematics import (
     quat_from_matrix,
     rotation_error,
 )
-from macmujoco.status import Status
+from macmujoco.status import Outcome, Status
 
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
@@ -84,6 +84,12 @@ def _check_fetch(robot: Any) -> Fetch:
     if not isinstance(robot, Fetch):
         raise ValueError(f"arm controllers need a Fetch handle, got {type(robot).__name__}")
     return robot
+
+
+def phase_reason(phase: str, out: Outcome) -> str:
+    """A sub-motion's reason as its parent reports it: ``"PHASE: reason"``, but a fault
+    (``"lost grasp: ..."``, ``"tipped over ..."``) keeps its own reason first."""
+    return out.reason if out.fault else f"{phase}: {out.reason}"
 
 
 class GraspObject:
@@ -484,8 +490,8 @@ class Grasp(ArmController):
         elif self.phase == "lift":
             slip = self.slipped(self.obj, self._offset)
             if slip > SLIP_LIMIT:
-                return Status.FAILED, (f"{self.obj_name} slipped {slip:.3f} m in the gripper "
-                                       "while lifting")
+                return Status.FAILED, (f"lost grasp: {self.obj_name} slipped {slip:.3f} m in "
+                                       "the gripper while lifting")
             if self.traj_done(sim) and (self.arm_speed() < 0.3
                                         or t > self._traj.t1 + self.settle_time):
                 rise = float(self.obj.position()[2]) - self.z0
@@ -600,8 +606,8 @@ class Place(ArmController):
         if self.phase == "carry":
             slip = self.slipped(self.obj, self._offset)
             if slip > SLIP_LIMIT:
-                return Status.FAILED, (f"dropped {self.obj_name} while carrying it (it moved "
-                                       f"{slip:.3f} m in the gripper)")
+                return Status.FAILED, (f"lost grasp: dropped {self.obj_name} while carrying "
+                                       f"it (it moved {slip:.3f} m in the gripper)")
             # release at the pose, or where the object came to a stop just short of it
             # (e.g. on a basket wall): the resting check below decides the outcome
             if self.traj_done(sim) and (self.frame_error(self.release_pos, None)[0] < 0.01
@@ -679,12 +685,13 @@ class PickPlace(ArmController):
             return None
         if c is self.grasp:
             if c.status is not Status.SUCCEEDED:
-                return c.status, f"grasp: {c.reason}"
+                return c.status, phase_reason("grasp", c.outcome)
             self.grasp_duration = c.elapsed
             self.current = self.place
             self.place.start(sim)
             return self._check(sim)
-        return c.status, f"place: {c.reason}" if c.status is not Status.SUCCEEDED else c.reason
+        return c.status, phase_reason("place", c.outcome) if c.status is not Status.SUCCEEDED \
+            else c.reason
 
     def _command(self, sim: Simulation) -> None:
         self.current._command(sim)

@@ -10,9 +10,14 @@ A :class:`Controller` drives one robot towards one goal. Life cycle::
     c.outcome                       # Outcome(SUCCEEDED / FAILED / TIMED_OUT, why)
 
 ``update`` is called once per control period with the simulation; it first decides
-whether the macro-action has ended, *from the simulated state* (poses, contacts,
-rangefinders, elapsed simulated time), and otherwise writes only its own robot's
-actuator commands. ``poll`` does the termination check alone (the simulation calls it
+whether the macro-action has ended, from what the robot senses (its localised pose,
+contacts, rangefinders, elapsed simulated time; :mod:`macmujoco.sim.sensing`), and
+otherwise writes only its own robot's actuator commands. Before its own checks every
+controller asks its robot for a fault (:meth:`RobotHandle.fault
+<macmujoco.sim.robots.RobotHandle.fault>`): a robot that has tipped over (tilt above 30
+degrees) or left the arena ends the macro-action FAILED with that reason (``"tipped
+over (...)"``, ``"left the arena (...)"``), and so does every later macro-action of it
+at its first control period, as long as the robot stays tipped or outside. ``poll`` does the termination check alone (the simulation calls it
 at the end of each decision tick). When a controller ends it stops its robot (zero
 wheel speed for a mobile base) and never writes again.
 
@@ -92,7 +97,7 @@ class Controller:
         self.sim = sim
         self.start_time = sim.data.time
         self.end_time = math.nan
-        self.start_pose = self.robot.pose()
+        self.start_pose = self.robot.localise()
         self.updates = 0
         self._deadline = self.start_time + self.max_duration - _EPS_T
         self.status = Status.RUNNING
@@ -125,7 +130,8 @@ class Controller:
     def _poll(self, sim: Simulation) -> None:
         if self.status is not Status.RUNNING:
             return
-        end = self._check(sim)
+        fault = self.robot.fault() if hasattr(self.robot, "fault") else None
+        end = (Status.FAILED, fault) if fault is not None else self._check(sim)
         if end is None and sim.data.time >= self._deadline:
             end = (Status.TIMED_OUT, self._timeout_reason(sim))
         if end is not None:

@@ -149,7 +149,7 @@ class GoToPose(MobileController):
 
     def _errors(self) -> tuple[float, float, float]:
         """(distance m, bearing error rad, final heading error rad) at the current pose."""
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         gx, gy, gyaw = self.goal
         dx, dy = gx - x, gy - y
         dist = math.hypot(dx, dy)
@@ -201,7 +201,7 @@ class GoToPose(MobileController):
                                            math.sqrt(self.max_ang_accel * a))), heading)
             if a <= 0.25 * self.yaw_tol:
                 w = 0.0
-            x, y, yaw = self.robot.pose()
+            x, y, yaw = self.robot.localise()
             along = (self.goal[0] - x) * math.cos(yaw) + (self.goal[1] - y) * math.sin(yaw)
             self._drive(_clamp(2.0 * along, -0.1, 0.1), w)
             return
@@ -283,7 +283,7 @@ class Turn(MobileController):
         return self.angle - self._turned
 
     def _check(self, sim: Simulation) -> tuple[Status, str] | None:
-        yaw = self.robot.pose()[2]
+        yaw = self.robot.localise()[2]
         self._turned += wrap_angle(yaw - self._last_yaw)
         self._last_yaw = yaw
         rem = self.angle - self._turned
@@ -383,7 +383,7 @@ class DriveForward(MobileController):
         return self._travel
 
     def _check(self, sim: Simulation) -> tuple[Status, str] | None:
-        x, y, _ = self.robot.pose()
+        x, y, _ = self.robot.localise()
         x0, y0, _ = self.start_pose
         self._travel = travel = (x - x0) * self._c + (y - y0) * self._s
         if self.distance is not None and travel >= self.distance - 0.005:
@@ -412,7 +412,7 @@ class DriveForward(MobileController):
         if self.distance is not None:
             rem = max(self.distance - self._travel, 0.0)
             v = min(v, math.sqrt(2.0 * 0.8 * self.max_accel * rem), 3.0 * rem + 0.02)
-        yaw = self.robot.pose()[2]
+        yaw = self.robot.localise()[2]
         w = _clamp(4.0 * wrap_angle(self.start_pose[2] - yaw), -1.0, 1.0)
         self._drive(v, w)
 

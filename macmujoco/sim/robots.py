@@ -18,6 +18,9 @@ from macmujoco.sim.geometry import quat_from_yaw, tilt_from_quat, wrap_angle, ya
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
 
+#: a base tilted further than this (rad) from upright has tipped over (:meth:`RobotHandle.fault`)
+TIP_ANGLE = math.radians(30.0)
+
 
 class RobotHandle:
     """Base class of robot entities: a robot owns its MJCF (:attr:`asset`, attached by
@@ -108,9 +111,42 @@ class RobotHandle:
         self._qpos[:] = (float(x), float(y), 0.0, w, qx, qy, qz)
         self._qvel[:] = 0.0
 
-    def pose_error(self, goal: tuple[float, float, float | None]) -> tuple[float, float]:
-        """(distance m, |heading error| rad; 0 when the goal has no heading) to ``goal``."""
+    def localise(self) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad) as the modelled localisation system reports it (see
+        :mod:`macmujoco.sim.sensing`): the true :meth:`pose` plus the simulation's
+        localisation noise (none by default: then exactly :meth:`pose`). What the
+        controllers steer by; :meth:`pose` is the simulator's truth (rewards, state)."""
         x, y, yaw = self.pose()
+        n = self.sim.noise
+        if not n.active:
+            return x, y, yaw
+        return n.pose(self.sim, f"{self.prefix}/pose", x, y, yaw, n.pose_xy, n.pose_yaw)
+
+    def fault(self) -> str | None:
+        """Why this robot cannot carry out any macro-action now, or None: ``"tipped
+        over (...)"`` when its base is tilted more than :data:`TIP_ANGLE` from upright
+        (an IMU's attitude), ``"left the arena (...)"`` when its centre is outside the
+        arena (``sim.bounds``: beyond the walls' inner faces). Every controller checks
+        it each control period before its own termination checks
+        (:meth:`Controller.update <macmujoco.controllers.base.Controller.update>`); a
+        fixed base never faults. Units: degrees and metres in the message."""
+        if self.fixed:
+            return None
+        x, y, _, w, qx, qy, qz = self._qpos.tolist()
+        c = 1.0 - 2.0 * (qx * qx + qy * qy)  # cos(tilt), as tilt_from_quat
+        if c < _COS_TIP:
+            return (f"tipped over (tilt {math.degrees(tilt_from_quat(w, qx, qy, qz)):.0f} deg "
+                    f"> {math.degrees(TIP_ANGLE):.0f} deg)")
+        b = self.sim.bounds
+        if b is not None and not (b[0] <= x <= b[2] and b[1] <= y <= b[3]):
+            return (f"left the arena (centre at x={x:.2f}, y={y:.2f} m, outside "
+                    f"[{b[0]:g}, {b[2]:g}] x [{b[1]:g}, {b[3]:g}] m)")
+        return None
+
+    def pose_error(self, goal: tuple[float, float, float | None]) -> tuple[float, float]:
+        """(distance m, |heading error| rad; 0 when the goal has no heading) to ``goal``,
+        from the localised pose (:meth:`localise`)."""
+        x, y, yaw = self.localise()
         gx, gy, gyaw = goal
         dist = math.hypot(gx - x, gy - y)
         return dist, (0.0 if gyaw is None else abs(wrap_angle(gyaw - yaw)))
@@ -149,6 +185,9 @@ class RobotHandle:
             if hit is None or other < hit:
                 hit = other
         return hit
+
+
+_COS_TIP = math.cos(TIP_ANGLE)
 
 
 def in_subtree(m: mujoco.MjModel, body: int, root: int) -> bool:
@@ -249,10 +288,21 @@ class TurtleBot(RobotHandle):
         for a in self._s_range:
             r = float(s[a])
             out.append(r if r >= 0.0 else math.inf)
+        if self.sim.noise.range > 0.0:
+            out = self._noisy(out)
         return out[0], out[1], out[2]
+
+    def _noisy(self, ranges: list[float]) -> list[float]:
+        """Rangefinder hits plus this control period's range noise (never below 0)."""
+        n = self.sim.noise
+        z = n.normal(self.sim, f"{self.prefix}/range", 3)
+        return [r if r == math.inf else max(0.0, r + n.range * float(e))
+                for r, e in zip(ranges, z.tolist())]
 
     def front_range(self) -> float:
         """Smallest of the three rangefinder distances (m; ``inf`` when none hits)."""
+        if self.sim.noise.range > 0.0:
+            return min(self.ranges())
         s = self._sensordata
         a, b, c = self._s_range
         best = math.inf

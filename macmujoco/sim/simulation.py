@@ -42,6 +42,7 @@ import numpy as np
 from macmujoco.errors import SimulationInstabilityError
 from macmujoco.sim.geometry import quat_from_yaw, yaw_from_quat
 from macmujoco.sim.names import ModelIndex
+from macmujoco.sim.sensing import NO_NOISE, SensorNoise
 
 #: default clocks (s), see the module docstring.
 DEFAULT_CLOCKS = {"physics_timestep": 0.01, "control_period": 0.1, "decision_tick": 1.0}
@@ -132,6 +133,9 @@ class Simulation:
             self.index.id("geom", n) for n in ("wall_south", "wall_north", "wall_west", "wall_east")
             if self.index.has("geom", n))
         self.rng = np.random.default_rng(0)
+        #: the noise of the modelled sensors (:mod:`macmujoco.sim.sensing`; none by
+        #: default); an env's domain randomisation sets it at reset
+        self.noise: SensorNoise = NO_NOISE
         self._opt = model.opt
         #: whether the physics steps between control updates skip the sensors (module doc)
         self._skip_sensors = _sensors_skippable(model)

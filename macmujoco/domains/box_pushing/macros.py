@@ -16,7 +16,13 @@
 
 The world queries (where the boxes and the teammate are, which geoms are what) come
 from a :class:`BoxWorld` view (:class:`~macmujoco.domains.box_pushing.scene.BoxPushingWorld`),
-never from the environment.
+never from the environment: the boxes from the modelled box tracker, the teammate from
+its communicated localisation, the robot's own pose from its localisation
+(:mod:`macmujoco.sim.sensing`), contacts from the bumper. Kept privileged, and why:
+``box_in_goal`` (the task's goal event, the referee's signal that also gives the
+reward) and the geom ids of what is touched (a bumper's contact sensor tells *that*
+it touches; which object it is comes from the ids: a stand-in for the robot's
+recognising the box it pushes against, which the tracker also tells).
 """
 
 from __future__ import annotations
@@ -75,12 +81,12 @@ class BoxWorld(Protocol):
         """The name of a box whose centre is in the goal area, or None."""
         ...
 
-    def big_box_speed(self) -> float:
-        """Planar speed of the big box (m/s)."""
+    def big_box_speed(self, me: int) -> float:
+        """Planar speed of the big box (m/s) as robot ``me`` senses it."""
         ...
 
-    def big_box_pose(self) -> tuple[float, float, float]:
-        """(x m, y m, yaw rad) of the big box."""
+    def big_box_pose(self, me: int) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad) of the big box as robot ``me`` senses it."""
         ...
 
 
@@ -174,7 +180,7 @@ class MoveToWaypoint(Controller):
         if self.goal is None:
             return None
         grid, me = self.world.grid, self.me
-        x, y, _ = self.robot.pose()
+        x, y, _ = self.robot.localise()
         goal_cell = grid.cell_of(*self.goal)
         path = grid_path(grid, grid.cell_of(x, y), goal_cell, self.world.blocked_cells(me))
         if path is None:
@@ -217,7 +223,7 @@ class MoveToWaypoint(Controller):
                 return None
             if leg.status is not Status.SUCCEEDED:
                 tx, ty = self.world.teammate_xy(self.me)
-                x, y, _ = self.robot.pose()
+                x, y, _ = self.robot.localise()
                 if math.hypot(tx - x, ty - y) < 2.5 * self.robot.body_radius + 0.1:
                     return Status.FAILED, f"blocked by teammate ({leg.reason})"
                 return Status.FAILED, leg.reason
@@ -257,7 +263,7 @@ class BoxPush(Push):
 
     def _begin(self, sim: Simulation) -> None:
         grid = self.world.grid
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         h = heading_of_yaw(yaw)
         if self.distance is None:
             # the last cell before the boundary along the heading; starting in it means
@@ -276,7 +282,7 @@ class BoxPush(Push):
         self._alone_since = math.inf
         self._touched = False
         self._on_big_box = False
-        self._box_start = self.world.big_box_pose()[:2]
+        self._box_start = self.world.big_box_pose(self.me)[:2]
         self._walls = sim.wall_geoms
         self._solid = self.world.solid_geoms | self.teammate_geoms | sim.wall_geoms
 
@@ -305,7 +311,7 @@ class BoxPush(Push):
             return end
         if self._stop_at is not None and self.travelled >= self._stop_at - 0.01:
             return Status.SUCCEEDED, "stopped at the boundary (last cell)"
-        if self._on_big_box and self.world.big_box_speed() < BIG_BOX_STILL and \
+        if self._on_big_box and self.world.big_box_speed(self.me) < BIG_BOX_STILL and \
                 not self._box_moved():
             now = sim.data.time
             if self._alone_since == math.inf:
@@ -319,7 +325,7 @@ class BoxPush(Push):
 
     def _box_moved(self) -> bool:
         """Whether the big box has moved since this push began (a joint push)."""
-        x, y, _ = self.world.big_box_pose()
+        x, y, _ = self.world.big_box_pose(self.me)
         x0, y0 = self._box_start
         return math.hypot(x - x0, y - y0) >= BOX_MOVED
 
@@ -341,12 +347,12 @@ class BoxPush(Push):
         if not self._touched:
             # approach what is ahead gently (no shove on impact), then push at speed
             v = min(v, max(APPROACH_SPEED, 2.5 * self.robot.front_range()))
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         ref, (lx, ly) = self._lane
         if self._on_big_box:
             # keep the big box square: the pusher whose end of the box leads slows down,
             # the one that lags speeds up (the box's yaw error times the side it is on)
-            bx, by, byaw = self.world.big_box_pose()
+            bx, by, byaw = self.world.big_box_pose(self.me)
             side = -(x - bx) * math.sin(ref) + (y - by) * math.cos(ref)  # + = left
             lead = -math.remainder(byaw, math.pi) * (1.0 if side > 0 else -1.0)
             v *= max(0.2, min(1.5, 1.0 - SQUARE_GAIN * lead))
@@ -363,7 +369,7 @@ class BoxPush(Push):
         if status is not Status.TIMED_OUT:
             return super().interrupt(reason, status)
         if self.status is Status.RUNNING:
-            if self.world.big_box_speed() < BIG_BOX_STILL and not self._box_moved() and \
+            if self.world.big_box_speed(self.me) < BIG_BOX_STILL and not self._box_moved() and \
                     self.robot.contact_geoms() & self.big_box_geoms:
                 self.penalty = True
                 self.finish(Status.FAILED, "pushed the big box alone (it does not move)")
@@ -383,7 +389,7 @@ class CardinalTurn(Turn):
     name = "cardinal_turn"
 
     def __init__(self, robot: TurtleBot, direction: int, *, max_duration: float) -> None:
-        h = heading_of_yaw(robot.pose()[2])
+        h = heading_of_yaw(robot.localise()[2])
         target = (h - 1) % 4 if direction > 0 else (h + 1) % 4
         super().__init__(robot, heading=yaw_of_heading(target), tol=0.02, max_turn_rate=3.0,
                          max_ang_accel=12.0, stall_window=0.8, max_duration=max_duration)

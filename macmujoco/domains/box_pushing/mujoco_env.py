@@ -231,6 +231,7 @@ class BoxPushingEnv(MujocoMacroEnv):
     def _world_reset(self, rng: np.random.Generator) -> None:
         self._np_random = rng
         self.sim.reset()
+        self.world.reset_tracker()
         self._ctrl = [None, None]
 
     def _new_controller(self, i: int, a: int) -> Controller:
@@ -243,7 +244,7 @@ class BoxPushingEnv(MujocoMacroEnv):
             op = a
         if op in _MACRO_MOVE:
             n = self.grid_size
-            return MoveToWaypoint(robot, self.world, i, self.world.waypoint(op),
+            return MoveToWaypoint(robot, self.world, i, self.world.waypoint(op, i),
                                   max_duration=3.0 * n + 10.0)
         if op == _PUSH:
             return BoxPush(robot, self.world, i, big_box_geoms=self.world.big_geoms,

@@ -42,6 +42,7 @@ from macmujoco.domains.box_pushing.grid import Grid, yaw_of_heading
 from macmujoco.domains.box_pushing.spec import Layout, layout
 from macmujoco.sim.compose import WorldBuilder
 from macmujoco.sim.geometry import yaw_from_quat
+from macmujoco.sim.sensing import BOX_TRACKER_RANGE
 
 if TYPE_CHECKING:
     from macmujoco.sim.simulation import Simulation
@@ -224,7 +225,19 @@ class BoxPushingWorld:
     """What the Box Pushing macro-actions see of the built scene (the
     :class:`~macmujoco.domains.box_pushing.macros.BoxWorld` view): the grid, the two
     robots, the boxes' poses and geoms, and the queries planned on them. The env owns
-    one and hands it, never itself, to its controllers."""
+    one and hands it, never itself, to its controllers.
+
+    Two kinds of readings: :meth:`box_pose` is the simulator's truth (for the env's
+    rewards, global state and positions); the controllers' queries (:meth:`tracked_pose`,
+    :meth:`obstacles`, :meth:`blocked_cells`, :meth:`big_box_pose`,
+    :meth:`big_box_speed`, :meth:`waypoint`, :meth:`teammate_xy`) go through the
+    modelled sensors of :mod:`macmujoco.sim.sensing`: the box tracker (pose with noise,
+    seen within :data:`~macmujoco.sim.sensing.BOX_TRACKER_RANGE` m of the observing
+    robot, else the last pose it saw: at reset, the known start layout) and the
+    teammate's localised pose (communicated). One read is kept privileged:
+    :meth:`box_in_goal`, the task's goal event (the signal that gives the reward and
+    ends the episode), which ends every Push as a referee's whistle would.
+    """
     def __init__(self, sim: Simulation, spec: SceneSpec) -> None:
         m, idx = sim.model, sim.index
         self.sim = sim
@@ -246,17 +259,39 @@ class BoxPushingWorld:
         length, depth = spec.big_box_size
         self._half = [(half_small, half_small), (half_small, half_small), (length / 2, depth / 2)]
         self._teammate_half = self.robots[0].body_radius
+        self.reset_tracker()
+
+    def reset_tracker(self) -> None:
+        """Forget what the box tracker saw (call at reset): each robot knows the start
+        layout, the boxes' poses now."""
+        start = [self.box_pose(k) for k in range(3)]
+        self._seen = [list(start), list(start)]
+
+    def tracked_pose(self, k: int, me: int) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad) of box k as robot ``me``'s box tracker reports it now
+        (with the tracker's noise; the last pose seen when the box is out of range)."""
+        x, y, yaw = self.box_pose(k)
+        rx, ry, _ = self.robots[me].pose()
+        if math.hypot(x - rx, y - ry) > BOX_TRACKER_RANGE:
+            return self._seen[me][k]
+        n = self.sim.noise
+        if n.active:
+            x, y, yaw = n.pose(self.sim, f"box{k}/by{me}", x, y, yaw, n.box_xy, n.box_yaw)
+        self._seen[me][k] = (x, y, yaw)
+        return x, y, yaw
 
     def box_pose(self, k: int) -> tuple[float, float, float]:
-        """(x, y, yaw) of box k: 0, 1 the small boxes, 2 the big box."""
+        """(x, y, yaw) of box k: 0, 1 the small boxes, 2 the big box (the simulator's
+        truth: for the env, not the controllers)."""
         b = self._small_body[k] if k < 2 else self._big_body
         d = self.sim.data
         x, y = float(d.xpos[b][0]), float(d.xpos[b][1])
         w, qx, qy, qz = d.xquat[b].tolist()
         return x, y, yaw_from_quat(w, qx, qy, qz)
 
-    def box_rect(self, k: int) -> tuple[float, float, float, float]:
-        x, y, yaw = self.box_pose(k)
+    def box_rect(self, k: int, me: int) -> tuple[float, float, float, float]:
+        """Axis-aligned bounding rectangle (m) of box k as robot ``me`` tracks it."""
+        x, y, yaw = self.tracked_pose(k, me)
         a, b = self._half[k]
         c, s = abs(math.cos(yaw)), abs(math.sin(yaw))
         hx, hy = c * a + s * b, s * a + c * b
@@ -264,7 +299,7 @@ class BoxPushingWorld:
 
     def obstacles(self, me: int) -> list[tuple[float, float, float, float]]:
         """Axis-aligned bounding rectangles (m) of the boxes and the teammate."""
-        out = [self.box_rect(k) for k in range(3)]
+        out = [self.box_rect(k, me) for k in range(3)]
         tx, ty = self.teammate_xy(me)
         r = self._teammate_half
         out.append((tx - r, ty - r, tx + r, ty + r))
@@ -283,7 +318,8 @@ class BoxPushingWorld:
         return out
 
     def teammate_xy(self, me: int) -> tuple[float, float]:
-        x, y, _ = self.robots[1 - me].pose()
+        """The teammate's position (m) from its localisation, communicated."""
+        x, y, _ = self.robots[1 - me].localise()
         return x, y
 
     def box_in_goal(self) -> str | None:
@@ -294,21 +330,29 @@ class BoxPushingWorld:
                 return self._box_names[k]
         return None
 
-    def big_box_speed(self) -> float:
+    def big_box_speed(self, me: int) -> float:
+        """Planar speed (m/s) of the big box from robot ``me``'s box tracker (its
+        track's velocity: the free joint's, without noise; 0 out of range)."""
+        x, y, _ = self.box_pose(2)
+        rx, ry, _ = self.robots[me].pose()
+        if math.hypot(x - rx, y - ry) > BOX_TRACKER_RANGE:
+            return 0.0
         v = self.sim.data.qvel
         a = self._big_dof
         return math.hypot(float(v[a]), float(v[a + 1]))
 
-    def big_box_pose(self) -> tuple[float, float, float]:
-        return self.box_pose(2)
+    def big_box_pose(self, me: int) -> tuple[float, float, float]:
+        """(x m, y m, yaw rad) of the big box from robot ``me``'s box tracker."""
+        return self.tracked_pose(2, me)
 
-    def waypoint(self, k: int) -> tuple[float, float] | None:
-        """Waypoint (m) of Move_to macro-action ``k`` (0-3) from the boxes' positions now:
+    def waypoint(self, k: int, me: int) -> tuple[float, float] | None:
+        """Waypoint (m) of Move_to macro-action ``k`` (0-3) from the boxes' positions now
+        as robot ``me`` tracks them:
         the centre of the row below the box, under the box's centre (small boxes) or
         under the centre of the big box's left/right half; None when the box is in the
         bottom row."""
         grid = self.grid
-        x, y, _ = self.box_pose(0 if k == 0 else 1 if k == 1 else 2)
+        x, y, _ = self.tracked_pose(0 if k == 0 else 1 if k == 1 else 2, me)
         if k >= 2:
             x += (-0.5 if k == 2 else 0.5) * grid.cell
         _, iy = grid.cell_of(x, y)

@@ -140,7 +140,7 @@ class ChaseTarget(GoToPose):
     def _waypoint(self, x: float, y: float) -> tuple[float, float]:
         gx, gy = self.cell_goal
         slots = self._slots()
-        qx, qy, _ = self.teammate.pose()
+        qx, qy, _ = self.teammate.localise()
         if len(slots) > 1 and math.hypot(qx - gx, qy - gy) < TEAMMATE_NEAR:
             taken = min(slots, key=lambda s: (s[0] - qx) ** 2 + (s[1] - qy) ** 2)
             slots.remove(taken)
@@ -157,7 +157,7 @@ class ChaseTarget(GoToPose):
         return (lo if wx < lo else hi if wx > hi else wx), (lo if wy < lo else hi if wy > hi else wy)
 
     def _check(self, sim: Simulation) -> tuple[Status, str] | None:
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         gx, gy = self.cell_goal
         dist = math.hypot(gx - x, gy - y)
         self.goal_dist = dist
@@ -220,7 +220,7 @@ class CellStep(MobileController):
         self._dt = sim.control_period
 
     def _check(self, sim: Simulation) -> tuple[Status, str] | None:
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         gx, gy = self.goal
         dx, dy = gx - x, gy - y
         dist = math.hypot(dx, dy)

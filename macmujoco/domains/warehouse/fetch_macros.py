@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from macmujoco.checks import check_positive
-from macmujoco.controllers.arm import Grasp, GraspObject, PickPlace, Place, ReachPose
+from macmujoco.controllers.arm import Grasp, GraspObject, PickPlace, Place, ReachPose, phase_reason
 from macmujoco.controllers.base import Controller
 from macmujoco.sim.fetch import top_down_quat
 from macmujoco.sim.geometry import vec_norm
@@ -188,7 +188,7 @@ class PassTool(Controller):
             return None
         if self.phase == "grasp":
             if c.status is not Status.SUCCEEDED:
-                return c.status, f"grasp: {c.reason}"
+                return c.status, phase_reason("grasp", c.outcome)
             at = self.basket()
             if at is None:
                 self.phase = "back"
@@ -202,7 +202,9 @@ class PassTool(Controller):
         if self.phase == "carry":
             if c.status is Status.SUCCEEDED or self.in_basket():
                 return Status.SUCCEEDED, f"{self.obj} in the basket: {c.reason}"
-            return c.status, f"place: {c.reason}"
+            return c.status, phase_reason("place", c.outcome)
+        if c.outcome.fault:
+            return Status.FAILED, c.reason
         return Status.FAILED, f"{self._why} ({c.reason})"
 
     def _command(self, sim: Simulation) -> None:

@@ -390,7 +390,7 @@ class WarehouseEnv(MujocoMacroEnv):
         other = 1 - i
 
         def info() -> tuple[float, float, bool]:
-            x, y, _ = self.turtlebots[other].pose()
+            x, y, _ = self.turtlebots[other].localise()  # its localisation, communicated
             c = self._ctrl[other]
             return x, y, bool(isinstance(c, RouteDrive) and not c.done and c.yielding)
 
@@ -404,7 +404,7 @@ class WarehouseEnv(MujocoMacroEnv):
             self._basket_count[i] = len(self.carried(i))
             return GetTool(robot, i, landed=lambda: self._landed(i), max_duration=80.0, **kw)
         goal = WS_SLOTS[i] if a == GO_TO_WS else TR_SLOTS[i]
-        x, y, _ = robot.pose()
+        x, y, _ = robot.localise()
         if math.hypot(x - goal[0], y - goal[1]) <= SPOT_RADIUS:
             # already there: the macro-action is waiting one tick
             return Hold(robot, 1, Status.SUCCEEDED, "already there: waited")

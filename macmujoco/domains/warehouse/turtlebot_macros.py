@@ -122,7 +122,7 @@ class RouteDrive(MobileController):
 
     def _begin(self, sim: Simulation) -> None:
         super()._begin(sim)
-        x, y, _ = self.robot.pose()
+        x, y, _ = self.robot.localise()
         self.points = route(self.index, x, y, self.goal)
         self.k = 0
         self.phase = "drive"
@@ -148,7 +148,7 @@ class RouteDrive(MobileController):
     def _check(self, sim: Simulation) -> tuple[Status, str] | None:
         if self.phase != "drive":
             return self._hold_check(sim)
-        x, y, _ = self.robot.pose()
+        x, y, _ = self.robot.localise()
         pts = self.points
         # advance past intermediate waypoints
         while self.k < len(pts) - 1 and math.hypot(pts[self.k][0] - x, pts[self.k][1] - y) < 0.08:
@@ -200,7 +200,7 @@ class RouteDrive(MobileController):
         if self.phase != "drive" or (self.hold is not None and self.hold()):
             self._drive(0.0, 0.0)
             return
-        x, y, yaw = self.robot.pose()
+        x, y, yaw = self.robot.localise()
         pts = self.points
         wx, wy = pts[self.k]
         dist = math.hypot(wx - x, wy - y)
@@ -258,7 +258,7 @@ class GetTool(RouteDrive):
         super()._begin(sim)
         self.start_tick = sim.tick  # the tick it starts in
         self.waited = 0
-        x, y, _ = self.robot.pose()
+        x, y, _ = self.robot.localise()
         if math.hypot(x - self.goal[0], y - self.goal[1]) < NEAR_SPOT:
             # chosen again at (or next to) its spot: straight there, no detour via the
             # lane, so it arrives in its first tick (11 ticks to the timeout, as the

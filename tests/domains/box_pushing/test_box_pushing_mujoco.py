@@ -115,7 +115,7 @@ def test_move_to_big_box_ends_on_the_waypoint_facing_north():
     assert info["mac_status"] == "succeeded", info["mac_reason"]
     assert info["cur_mac"] == MOVE_BIG0 and info["mac_ticks"] >= 2
     x, y, yaw = env.robots[0].pose()
-    wx, wy = env.world.waypoint(MOVE_BIG0)
+    wx, wy = env.world.waypoint(MOVE_BIG0, 0)
     assert math.hypot(x - wx, y - wy) < 0.06 and abs(yaw - math.pi / 2) < 0.06
     assert env.positions()["robot_0"] == (2, 2, NORTH)
     assert int(np.argmax(obs["robot_0"])) == BIG  # the big box is in the cell in front
@@ -203,13 +203,13 @@ def test_two_pushes_carry_the_big_box_into_the_goal():
 def test_joint_push_squares_up_a_tilted_big_box():
     env = make(10)
     env.reset(seed=0)
-    bx, by, _ = env.world.big_box_pose()
+    bx, by, _ = env.world.box_pose(2)
     env.sim.set_free_pose("bb", bx, by, 0.06)  # 3.4 degrees off square
     place(env, 0, (4, 4), NORTH)
     place(env, 1, (5, 4), NORTH)
     for _ in range(5):
         step(env, PUSH, PUSH)
-    x, y, yaw = env.world.big_box_pose()
+    x, y, yaw = env.world.box_pose(2)
     assert y > by + 0.8 and abs(yaw) < 0.02
 
 
@@ -398,7 +398,7 @@ def test_move_to_times_out_with_a_reason():
 
     env = make(10)
     env.reset(seed=0)
-    c = MoveToWaypoint(env.robots[0], env.world, 0, env.world.waypoint(MOVE_BIG0), max_duration=2.0)
+    c = MoveToWaypoint(env.robots[0], env.world, 0, env.world.waypoint(MOVE_BIG0, 0), max_duration=2.0)
     c.start(env.sim)
     env.sim.run_until_done([c], max_ticks=5)
     assert c.status.value == "timed_out" and "within 2 s" in c.reason
