@@ -196,6 +196,14 @@ class MacroEnv(ParallelEnv, abc.ABC):
     def _mask(self, i: int) -> np.ndarray:
         return self._full_masks[i]
 
+    def _before_world_reset(self, seed: int | None) -> None:
+        """Called by ``reset`` before ``_world_reset`` with the seed it was given (the
+        MuJoCo envs draw their domain randomisation here); default: nothing."""
+
+    def _after_world_reset(self) -> None:
+        """Called by ``reset`` right after ``_world_reset``, before the first
+        observations (the MuJoCo envs jitter the start poses here); default: nothing."""
+
     def _report(self, i: int, status: Status, reason: str) -> None:
         """``_world_step``'s report of agent ``i``'s macro-action after the tick:
         ``status`` is RUNNING or final (then it terminated: ``infos``' ``mac_done``),
@@ -217,7 +225,9 @@ class MacroEnv(ParallelEnv, abc.ABC):
             self._rng = np.random.default_rng(int(seed))
         elif self._rng is None:
             self._rng = np.random.default_rng()
+        self._before_world_reset(seed)
         self._world_reset(self._rng)
+        self._after_world_reset()
         n = self.n_agents
         self.agents = list(self.possible_agents)
         self._mac_done = [True] * n

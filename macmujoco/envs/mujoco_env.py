@@ -17,6 +17,17 @@ Render options (every MuJoCo env takes them): ``render_size`` (width, height px)
 frames), ``frame_callback`` (called as ``frame_callback(env)`` every ``frame_every``
 control updates inside a tick: smooth videos; ``env.sim.control_hooks`` is there for
 other tools).
+
+Domain randomisation (every MuJoCo env): ``randomize=`` (off by default) takes the named
+ranges of :mod:`macmujoco.sim.randomize` (``"default"``: +-20% masses, friction and
+actuator strength, small sensor noise and start-pose jitter; or e.g.
+``"mass:0.8-1.2,friction:0.8-1.2"`` or a dict). Each ``reset`` draws them from its own
+generator seeded by the episode's seed (``reset(seed=s)``: the same draw for the same
+``s``, bit for bit; ``reset()`` without a seed continues that generator), applies the
+physical ones to the compiled model (nominal values restored first), sets the sensors'
+noise and jitters the mobile robots' start poses. The draw is :attr:`MujocoMacroEnv.randomization`
+and ``infos[agent]["randomization"]`` of the reset (absent when off). Off, the model is
+never touched: episodes are bitwise those of an env without the option.
 """
 
 from __future__ import annotations
@@ -29,6 +40,10 @@ import numpy as np
 from macmujoco.checks import check_choice, check_int_range
 from macmujoco.envs.base import MacroEnv
 from macmujoco.render.overlay import agent_labels, draw_overlay
+from macmujoco.sim.randomize import Randomization, Randomizer, parse_randomization
+
+#: mixed into the episode's seed for the randomisation's generator (a stream of its own)
+_RANDOMIZE_STREAM = 0x52414E44
 
 if TYPE_CHECKING:
     from macmujoco.render.renderer import OffscreenRenderer
@@ -58,8 +73,14 @@ class MujocoMacroEnv(MacroEnv):
                  render_mode: str | None = None,
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1, randomize: Any = None) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+        #: the randomisation ranges (None: off)
+        self.randomize: Randomization | None = parse_randomization(randomize)
+        #: the last reset's draw (None while off or before the first reset)
+        self.randomization: dict[str, Any] | None = None
+        self._randomizer: Randomizer | None = None
+        self._rand_rng: np.random.Generator | None = None
         check_choice("camera", camera, self.cameras)
         if frame_callback is not None and not callable(frame_callback):
             raise ValueError(f"frame_callback={frame_callback!r} must be callable(env) or None")
@@ -76,12 +97,31 @@ class MujocoMacroEnv(MacroEnv):
         self.sim = sim
         if self._frame_callback is not None:
             sim.control_hooks.append(self._frame_hook)
+        if self.randomize is not None:
+            self._randomizer = Randomizer(sim, self.randomize)
         return sim
 
     # ------------------------------------------------------------------ ticks
     def reset(self, seed: int | None = None, options: dict | None = None):
         self._frame_count = 0
-        return super().reset(seed=seed, options=options)
+        obs, infos = super().reset(seed=seed, options=options)
+        if self.randomization is not None:
+            for info in infos.values():
+                info["randomization"] = self.randomization
+        return obs, infos
+
+    def _before_world_reset(self, seed: int | None) -> None:
+        if self._randomizer is None:
+            return
+        if seed is not None:
+            self._rand_rng = np.random.default_rng((int(seed), _RANDOMIZE_STREAM))
+        elif self._rand_rng is None:
+            self._rand_rng = np.random.default_rng()
+        self.randomization = self._randomizer.draw(self._rand_rng)
+
+    def _after_world_reset(self) -> None:
+        if self._randomizer is not None:
+            self._randomizer.apply_after_reset()
 
     def step(self, actions: dict[str, int]):
         self._frame_count = 0  # frame_every counts the control updates of each tick

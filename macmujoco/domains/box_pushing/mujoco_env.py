@@ -146,6 +146,8 @@ class BoxPushingEnv(MujocoMacroEnv):
         frame_callback: called as ``frame_callback(env)`` every ``frame_every``
             control updates inside each tick (for smooth videos), or None.
         frame_every: control updates between ``frame_callback`` calls.
+        randomize: domain randomisation, off by default (``"default"``, named ranges:
+            :mod:`macmujoco.sim.randomize`; see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`).
     """
 
     env_id = "BoxPushing-v0"
@@ -159,10 +161,11 @@ class BoxPushingEnv(MujocoMacroEnv):
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
                  render_size: tuple[int, int] = (480, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1, randomize: Any = None) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
-                         frame_callback=frame_callback, frame_every=frame_every)
+                         frame_callback=frame_callback, frame_every=frame_every,
+                         randomize=randomize)
         check_choice("observation", observation, OBSERVATIONS)
         self.observation_kind = observation
         self.spec = scene_spec(grid_size, cell_size)

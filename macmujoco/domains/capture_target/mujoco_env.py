@@ -168,8 +168,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: (width, height) px of rendered frames.
         camera: camera of rendered frames, ``"overview"`` (top-down) or ``"perspective"``.
-        overlay, frame_callback, frame_every: see
-            :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
+        overlay, frame_callback, frame_every, randomize (domain randomisation, off by
+            default): see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
     """
 
     env_id = "CaptureTarget-v0"
@@ -181,10 +181,11 @@ class CaptureTargetEnv(MujocoMacroEnv):
                  decision_tick: float = 1.0, render_mode: str | None = None,
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1, randomize: Any = None) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
-                         frame_callback=frame_callback, frame_every=frame_every)
+                         frame_callback=frame_callback, frame_every=frame_every,
+                         randomize=randomize)
         self.grid_size = n = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
         self.flicker = check_probability("flicker", flicker)
         self.noise = check_probability("noise", noise)

@@ -163,6 +163,8 @@ class WarehouseEnv(MujocoMacroEnv):
         camera: ``"overview"`` (top-down) or ``"perspective"``.
         overlay: draw agent labels, tick and return (the progress bar is always drawn).
         frame_callback, frame_every: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
+        randomize: domain randomisation, off by default (``"default"``, named ranges:
+            :mod:`macmujoco.sim.randomize`; see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`).
         search_scan: seconds the Fetch scans with its head before picking a tool.
         arm_speed: fraction of the arm's joint velocity/acceleration limits (0, 1].
     """
@@ -179,11 +181,12 @@ class WarehouseEnv(MujocoMacroEnv):
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1, randomize: Any = None) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
-                         frame_callback=frame_callback, frame_every=frame_every)
+                         frame_callback=frame_callback, frame_every=frame_every,
+                         randomize=randomize)
         if isinstance(turtlebot_speed, bool) or not isinstance(
                 turtlebot_speed, (int, float, np.floating, np.integer)) \
                 or not 0.0 < float(turtlebot_speed) <= 0.9:
