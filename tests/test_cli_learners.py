@@ -270,3 +270,12 @@ def test_eval_with_a_changed_env_option(tmp_path):
                  "--json", str(report)]) == 0
     d = json.loads(report.read_text())
     assert d["env_options"] == {"turtlebot_speed": 0.8} and d["env"] == "WarehouseToolDelivery-v0"
+
+
+def test_eval_under_domain_randomisation(trained, tmp_path):
+    """``--env-option randomize=...`` evaluates the policy in a randomised MuJoCo env."""
+    report = tmp_path / "rand.json"
+    assert main(["eval", str(trained), "--backend", "mujoco", "--episodes", "1",
+                 "--env-option", "randomize=default,mass:0.9-1.1", "--json", str(report)]) == 0
+    d = json.loads(report.read_text())
+    assert d["env_options"]["randomize"] == "default,mass:0.9-1.1" and len(d["ticks"]) == 1

@@ -70,7 +70,7 @@ def test_same_seed_same_draw_different_seeds_differ_inside_the_ranges():
     wheel = env.sim.index.id("actuator", "tb0/wheel_left")
     assert env.sim.model.actuator_forcerange[wheel, 1] == pytest.approx(
         nom[3][wheel, 1] * draw["strength"]["tb0/wheel_left"])
-    for prefix, (dx, dy, dyaw) in draw["jitter"].items():
+    for dx, dy, dyaw in draw["jitter"].values():
         assert abs(dx) <= 0.02 and abs(dy) <= 0.02 and abs(dyaw) <= 0.03
     x, y, _ = env.robots[0].pose()
     x0, y0, _ = nominal.robots[0].pose()
