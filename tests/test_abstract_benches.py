@@ -79,3 +79,18 @@ def test_optimal_cli_prints_capture_target_means_with_their_standard_error(capsy
     lines = [ln for ln in capsys.readouterr().out.splitlines() if "CaptureTarget" in ln]
     assert len(lines) == 4  # macro and primitive, sizes 4 and 10
     assert all("g=0.95:" in ln and "+-" in ln and "(30 ep.)" in ln for ln in lines)
+
+
+def test_randomization_bench_reports_success_and_failure_reasons(tmp_path):
+    from eval.bench import randomization
+
+    out = tmp_path / "r.json"
+    assert randomization.main(["--episodes", "2", "--cases", "CaptureTarget 4x4",
+                               "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    (r,) = doc["results"]
+    assert r["case"] == "CaptureTarget 4x4" and r["episodes"] == 2
+    assert 0.0 <= r["success_rate"] <= 1.0 and r["nominal"]["success"]
+    assert doc["command"].startswith("python -m eval.bench.randomization")
+    with pytest.raises(SystemExit):
+        randomization.main(["--cases", "Nowhere"])

@@ -95,6 +95,12 @@ def phase_reason(phase: str, out: Outcome) -> str:
 class GraspObject:
     """A free object in the simulation: its frame body (``prefix/``), geoms and grasp point.
 
+    Privileged state, kept on purpose: its pose and speed are read from the simulator
+    (``data.xpos``/``xmat``/``qvel``). They stand for the Fetch's perception (the head
+    camera's object pose estimate while it scans, and the grasp's in-hand tracking by the
+    finger encoders and pad contacts), which is not modelled; a camera model would add
+    noise and misdetections the arm's 17 mm grasp margin was not designed for.
+
     ``prefix`` is the object's entity prefix (``"tool0"``); the grasp point is its site
     ``prefix/grasp`` when it has one, else the frame's origin.
     """

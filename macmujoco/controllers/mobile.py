@@ -9,8 +9,12 @@
 * :class:`Wait` / :class:`Stay`: hold still for a duration (s or ticks) or until a
   predicate holds.
 
-All termination decisions read the simulated state: the robot's free-joint pose and
-velocity, MuJoCo contacts, the rangefinders and simulated time.
+All termination decisions read what the robot senses (:mod:`macmujoco.sim.sensing`):
+its pose from the modelled localisation system (:meth:`RobotHandle.localise
+<macmujoco.sim.robots.RobotHandle.localise>`), the wheel speeds / free-joint velocity
+(odometry, :meth:`TurtleBot.velocity`), contacts of its own geoms (bumper), the
+rangefinders and simulated time; before them the robot's faults (tipped over, left the
+arena) are checked by :class:`~macmujoco.controllers.base.Controller`.
 """
 
 from __future__ import annotations

@@ -18,6 +18,18 @@ frames), ``frame_callback`` (called as ``frame_callback(env)`` every ``frame_eve
 control updates inside a tick: smooth videos; ``env.sim.control_hooks`` is there for
 other tools).
 
+Faults (every MuJoCo env): a robot that has tipped over (base tilted more than 30
+degrees), has left the arena (centre beyond the walls) or whose arm lost its grasp of
+the tool it carried ends its macro-action FAILED with that reason in ``mac_reason``
+(``"tipped over (...)"``, ``"left the arena (...)"``, ``"lost grasp: ..."``; see
+:data:`macmujoco.status.FAULTS`), instead of a stall's "blocked". What follows is
+decided by the physical state, not by a latch: while the robot stays tipped or
+outside, each later macro-action of it ends FAILED with the same reason in its first
+control period (so in the tick it is chosen; the agent is ready again next tick and
+every choice fails at once), and the episode goes on (the team may still finish
+without it; rewards and horizon unchanged). A robot that rights itself or is put back
+inside acts again. A lost grasp ends only that macro-action; the tool lies where it fell.
+
 Domain randomisation (every MuJoCo env): ``randomize=`` (off by default) takes the named
 ranges of :mod:`macmujoco.sim.randomize` (``"default"``: +-20% masses, friction and
 actuator strength, small sensor noise and start-pose jitter; or e.g.

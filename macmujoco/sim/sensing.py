@@ -31,12 +31,9 @@ from __future__ import annotations
 
 import math
 import zlib
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from macmujoco.sim.simulation import Simulation
 
 #: the box tracker sees a box whose centre is within this distance (m) of the robot.
 BOX_TRACKER_RANGE = 12.0
@@ -62,9 +59,10 @@ class SensorNoise:
                                              self.box_xy, self.box_yaw))
         self._cache: dict[str, tuple[int, np.ndarray]] = {}
 
-    def normal(self, sim: Simulation, channel: str, n: int) -> np.ndarray:
-        """``n`` standard normal draws for ``channel`` in the current control period (the
-        same array for every call within it)."""
+    def normal(self, sim: Any, channel: str, n: int) -> np.ndarray:
+        """``n`` standard normal draws for ``channel`` in the current control period of
+        ``sim`` (a :class:`~macmujoco.sim.simulation.Simulation`; the same array for
+        every call within the period)."""
         step = round(float(sim.data.time) / sim.control_period)
         hit = self._cache.get(channel)
         if hit is not None and hit[0] == step:
@@ -74,7 +72,7 @@ class SensorNoise:
         self._cache[channel] = (step, z)
         return z
 
-    def pose(self, sim: Simulation, channel: str, x: float, y: float, yaw: float,
+    def pose(self, sim: Any, channel: str, x: float, y: float, yaw: float,
              sd_xy: float, sd_yaw: float) -> tuple[float, float, float]:
         """(x, y, yaw) with this period's noise of ``sd_xy`` m / ``sd_yaw`` rad added."""
         if sd_xy <= 0.0 and sd_yaw <= 0.0:

@@ -71,6 +71,12 @@ Where this physical version and the reference (``backend="abstract"``) differ, a
 * The horizon defaults to 100 ticks for both action kinds (the abstract primitive
   version defaults to the reference's 50).
 
+Faults: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`: a tipped-over robot
+(or one outside the walls) fails each macro-action at once with that reason while it
+stays so; the episode goes on. Sensing: see :mod:`macmujoco.domains.box_pushing.macros`
+(the controllers steer by localisation and the box tracker; the env's rewards and
+state use the simulator's truth).
+
 Global state (18 floats, as the abstract backend but continuous): per robot
 ``x/(N cell), y/(N cell)`` and the one-hot(4) of its nearest compass heading (N, E, S, W),
 then the centres of small box 0, small box 1 and the big box over ``N cell``.

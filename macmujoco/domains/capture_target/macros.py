@@ -17,6 +17,12 @@ observed target cell) and a waypoint recomputed every control period:
 * a slip (the domain's transition noise) shifts the waypoint by one cell sideways for
   the tick it is set.
 
+Sensing: the robot's own pose from its localisation, the teammate's from the teammate's
+localisation (communicated), the goal from the agent's last observation. Kept
+privileged, and why: the puck's centre (``puck()``) for the detour around it, a stand-in
+for seeing the puck ahead with the rangefinders (the goal itself is never read from the
+simulator).
+
 It SUCCEEDS as soon as the robot's centre is within ``reach`` m of the goal cell centre,
 FAILS ("blocked") when that distance has not dropped by 2 cm for ``stall_window`` s
 (a changed goal restarts this clock), and ends TIMED_OUT after ``max_duration`` s.

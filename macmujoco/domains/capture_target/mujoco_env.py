@@ -88,6 +88,11 @@ that tick; ``s`` is :func:`~macmujoco.domains.capture_target.abstract.obs_scale`
 macro version, ``(N - 1) / 2`` for the primitive version (observation space
 ``Box(-1, 1)`` or ``Box(-1, 2)``). Global state (6 values): both robots' and the target's
 cells, divided by the same scale.
+
+Faults: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`: a robot that has tipped
+over or left the arena fails each macro-action (or primitive move) at once with that
+reason while it stays so; the episode goes on (a capture needs both robots). Sensing:
+the controllers steer by localisation (see :mod:`macmujoco.domains.capture_target.macros`).
 """
 
 from __future__ import annotations
@@ -404,6 +409,9 @@ class CaptureTargetEnv(MujocoMacroEnv):
     def _finish(self, i: int, out: Outcome) -> None:
         """Turn controller i's outcome after the tick into the macro-action's status."""
         c = self._ctrl[i]
+        if out.fault:  # tipped over / left the arena: say so, whatever the action
+            self._report(i, out.status, out.reason)
+            return
         a = self._cur_mac[i]
         if self._primitive:
             goal = self._move_goal[i]

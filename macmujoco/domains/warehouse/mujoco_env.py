@@ -61,6 +61,16 @@ Where physics and the reference differ, and why:
   only at reset). The Fetch sees a TurtleBot beside the table when it stands at its
   spot (the reference: exactly on the spot's coordinates).
 
+Faults: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv` (a tipped or escaped
+TurtleBot's macro-actions fail at once with that reason while it stays so; a pass or a
+search whose tool leaves the fingers ends ``"lost grasp: ..."``; the Fetch is bolted
+down). Sensing: a TurtleBot steers by its localisation and sees its teammate through
+the teammate's communicated localisation. Kept privileged, and why: the tools' poses
+for the Fetch (its camera perception, see :class:`~macmujoco.controllers.arm.GraspObject`),
+where the basket is (``_basket_point``: the Fetch's view of the TurtleBot beside the
+table) and whether a tool rests in a basket (``tool_in_basket``: a basket load sensor
+in the reference's sense of "a tool was delivered").
+
 Randomness: ``reset(seed)`` places each tool up to 1 cm / 0.08 rad off its storage
 spot (uniform); everything else is deterministic physics.
 
