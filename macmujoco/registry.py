@@ -12,6 +12,7 @@ import importlib.util
 import inspect
 from typing import Any
 
+from macmujoco.checks import check_choice
 from macmujoco.domains import DOMAINS
 from macmujoco.envs.joint import JointEnv
 from macmujoco.envs.spec import BACKENDS, load
@@ -78,8 +79,10 @@ def make(env_id: str, backend: str = "mujoco", **kwargs: Any):
     return env_class(env_id, backend)(**kwargs)
 
 
-def make_joint(env_id: str, backend: str = "mujoco", **kwargs: Any):
+def make_joint(env_id: str, backend: str = "mujoco", flatten: bool = False, **kwargs: Any):
     """The joint-action Gymnasium view (:class:`~macmujoco.envs.joint.JointEnv`) of
     ``make(env_id, backend, **kwargs)``: the entry point of ``gymnasium.make(
-    "macmujoco/" + env_id)``."""
-    return JointEnv(make(env_id, backend=backend, **kwargs))
+    "macmujoco/" + env_id)``. ``flatten=True``: one ``Box`` observation (the agents'
+    concatenated) for single-agent libraries such as Stable-Baselines3."""
+    check_choice("flatten", flatten, (False, True))  # before building the env
+    return JointEnv(make(env_id, backend=backend, **kwargs), flatten=flatten)

@@ -8,6 +8,16 @@ per-agent ``infos`` of the parallel env under ``info["agents"]`` plus ``info["st
 shared read-only objects (cheap), the joint view returns fresh writable copies, as
 Gymnasium's checker requires. Registered as ``macmujoco/<EnvId>`` on ``import macmujoco``
 (through :func:`macmujoco.registry.make_joint`, which makes the parallel env it wraps).
+
+``flatten=True`` (``gymnasium.make("macmujoco/BoxPushing-v0", flatten=True)``) gives the
+single-agent view that Stable-Baselines3 and most single-agent libraries take: the
+observation is one float32 ``Box``, the agents' macro-observations concatenated in
+``possible_agents`` order (bounds concatenated the same way); the action space stays the
+``MultiDiscrete`` vector (SB3's PPO, A2C take it). Everything else (reward, episode end,
+``info``) is the same, and the same seed and actions give bitwise the same values as the
+unflattened view. Actions are not masked by the view: a ready agent sent an action its
+``info["agents"][agent]["action_mask"]`` rules out raises a ValueError (Box Pushing and
+Capture Target never mask; the Warehouse does).
 """
 
 from __future__ import annotations
@@ -18,6 +28,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from macmujoco.checks import check_choice
+
 if TYPE_CHECKING:
     from macmujoco.envs.base import MacroEnv
 
@@ -25,15 +37,25 @@ if TYPE_CHECKING:
 class JointEnv(gym.Env):
     """Joint-action Gymnasium wrapper (see module docstring)."""
 
-    def __init__(self, env: MacroEnv) -> None:
+    def __init__(self, env: MacroEnv, flatten: bool = False) -> None:
+        check_choice("flatten", flatten, (False, True))
         self.par = env
+        self.flatten = flatten
         self.metadata = dict(self.par.metadata)
         self.render_mode = self.par.render_mode
         agents = self.par.possible_agents
         self.action_space = spaces.MultiDiscrete(
             [self.par.action_space(a).n for a in agents]
         )
-        self.observation_space = spaces.Tuple([self.par.observation_space(a) for a in agents])
+        boxes = [self.par.observation_space(a) for a in agents]
+        if flatten:
+            self.observation_space = spaces.Box(
+                low=np.concatenate([b.low.ravel() for b in boxes]).astype(np.float32),
+                high=np.concatenate([b.high.ravel() for b in boxes]).astype(np.float32),
+                dtype=np.float32,
+            )
+        else:
+            self.observation_space = spaces.Tuple(boxes)
 
     def _info(self, infos: dict) -> dict[str, Any]:
         agents = {
@@ -41,7 +63,11 @@ class JointEnv(gym.Env):
         }
         return {"agents": agents, "state": self.par.state()}
 
-    def _obs(self, obs: dict) -> tuple[np.ndarray, ...]:
+    def _obs(self, obs: dict) -> tuple[np.ndarray, ...] | np.ndarray:
+        if self.flatten:
+            return np.concatenate(
+                [obs[a].ravel() for a in self.par.possible_agents]
+            ).astype(np.float32, copy=False)
         return tuple(obs[a].copy() for a in self.par.possible_agents)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

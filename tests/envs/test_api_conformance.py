@@ -98,6 +98,54 @@ def test_gymnasium_joint_view_check_env(env_id, backend, kind):
     env.close()
 
 
+def _joint_rollout(env, seed: int, n: int) -> list:
+    """(obs, reward, term, trunc, info) of up to ``n`` ticks of a Gymnasium joint view,
+    random allowed actions (from the action masks, seeded)."""
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    trace = [(obs, info)]
+    for _ in range(n):
+        masks = [info["agents"][a]["action_mask"] for a in env.unwrapped.par.possible_agents]
+        action = np.array([rng.choice(np.flatnonzero(m)) for m in masks], np.int64)
+        step = env.step(action)
+        info = step[4]
+        trace.append(step)
+        if step[2] or step[3]:
+            break
+    return trace
+
+
+@pytest.mark.parametrize("env_id,backend,kind", CASES)
+def test_gymnasium_joint_view_flatten(env_id, backend, kind):
+    """``flatten=True``: one float32 Box (the agents' observations concatenated), the
+    Gymnasium checker passes, and a rollout is bitwise the unflattened one."""
+    opts = _options(env_id, backend, kind)
+    flat = gymnasium.make(f"macmujoco/{env_id}", backend=backend, flatten=True, **opts)
+    tup = gymnasium.make(f"macmujoco/{env_id}", backend=backend, **opts)
+    boxes = tup.observation_space.spaces
+    space = flat.observation_space
+    assert isinstance(space, gymnasium.spaces.Box) and space.dtype == np.float32
+    assert space.shape == (sum(b.shape[0] for b in boxes),)
+    assert np.array_equal(space.low, np.concatenate([b.low for b in boxes]))
+    assert np.array_equal(space.high, np.concatenate([b.high for b in boxes]))
+    assert flat.action_space == tup.action_space
+    assert isinstance(flat.action_space, gymnasium.spaces.MultiDiscrete)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(flat.unwrapped, skip_render_check=True)
+    n = CYCLES[backend] // 4
+    a, b = _joint_rollout(flat, 5, n), _joint_rollout(tup, 5, n)
+    assert len(a) == len(b) > 1
+    for fs, ts in zip(a, b):
+        assert space.contains(fs[0])
+        assert bitwise_equal(fs[0], np.concatenate(ts[0]))
+        assert bitwise_equal(fs[1:], ts[1:])
+    with pytest.raises(ValueError, match="flatten"):
+        macmujoco.registry.make_joint(env_id, backend=backend, flatten="yes", **opts)
+    flat.close()
+    tup.close()
+
+
 @pytest.mark.parametrize("env_id,backend,kind", CASES)
 def test_identity_and_spaces(env_id, backend, kind):
     env = _make(env_id, backend, kind, render_mode="rgb_array")
