@@ -25,13 +25,29 @@ def test_list_shows_controllers_goal_formats_and_scenes(capsys):
     assert "X,Y[,YAW_DEG]" in out
 
 
+def test_list_describes_every_controller_in_one_whole_line(capsys):
+    from macmujoco.controllers import CONTROLLERS, controller_class
+
+    _, out, _ = cli(capsys, "list")
+    lines = out.splitlines()
+    for name in CONTROLLERS:
+        summary = controller_class(name).summary
+        assert summary, f"{name} has no summary"
+        i = next(k for k, line in enumerate(lines) if line.split()[:1] == [name])
+        assert lines[i + 1].strip() == summary
+        # no reST markup or keyword-argument names of the Python API
+        assert "`" not in summary and not re.search(r"\b(obj|quat|target)\b", summary)
+
+
 def test_run_go_to_pose_reports_status_reason_duration_and_error(capsys):
     rc, out, _ = cli(capsys, "run", "go_to_pose", "--goal", "1.5,2.5,90")
     assert rc == 0
     assert "status      succeeded" in out
     assert "reason      reached the goal" in out
-    m = re.search(r"duration    (\d+) ticks, ([\d.]+) s simulated", out)
-    assert m and 1 <= int(m.group(1)) <= 10 and float(m.group(2)) <= int(m.group(1))
+    m = re.search(r"duration    (\d+) ticks, t = ([\d.]+) s simulated; ended at t = ([\d.]+) s",
+                  out)
+    assert m and 1 <= int(m.group(1)) <= 10 and float(m.group(2)) == int(m.group(1))
+    assert int(m.group(1)) - 1 < float(m.group(3)) <= float(m.group(2))
     err = float(re.search(r"pose error  position ([\d.]+) m", out).group(1))
     assert err <= 0.05
     final = re.search(r"x=([\d.]+) m  y=([\d.]+) m  yaw=([-\d.]+) deg", out)
@@ -46,7 +62,9 @@ def test_run_defaults_start_and_seed(capsys):
     rc2, out2, _ = cli(capsys, "run", "push", "--start", "random", "--seed", "4")
     assert rc == rc2 == 0 and out1 == out2  # deterministic
     rc, out, _ = cli(capsys, "run", "wait")
-    assert rc == 0 and "2 ticks, 2.00 s" in out
+    assert rc == 0 and "2 ticks, t = 2.00 s simulated; ended at t = 2.00 s" in out
+    rc, out, _ = cli(capsys, "run", "go_to_pose", "--goal", "3,3", "--max-ticks", "2")
+    assert rc == 1 and "2 ticks, t = 2.00 s simulated; still running" in out
 
 
 def test_blocked_run_ends_with_a_reason(capsys):
@@ -86,6 +104,27 @@ def test_video_is_written(capsys, tmp_path):
     frames = iio.imread(path)
     assert frames.shape[1:] == (120, 160, 3) and len(frames) >= 5
     assert frames[0].std() > 5  # not a blank frame
+
+
+def test_video_overlay_counts_ticks_and_time_like_the_summary(capsys, tmp_path, monkeypatch):
+    import macmujoco.render
+
+    drawn = []
+    real = macmujoco.render.draw_overlay
+
+    def spy(frame, labels=(), *, tick=None, lines=(), **kw):
+        drawn.append((tick, list(lines)))
+        return real(frame, labels, tick=tick, lines=lines, **kw)
+
+    monkeypatch.setattr(macmujoco.render, "draw_overlay", spy)
+    rc, out, _ = cli(capsys, "run", "go_to_pose", "--goal", "1.5,2.5,90",
+                     "--video", str(tmp_path / "g.mp4"), "--size", "96x64")
+    assert rc == 0
+    m = re.search(r"(\d+) ticks, t = ([\d.]+) s simulated; (ended at t = [\d.]+ s)", out)
+    assert drawn[0] == (0, ["t = 0.00 s"])
+    assert drawn[1][0] == 1  # the first tick is tick 1 from its first control period
+    assert drawn[-1] == (int(m.group(1)), [f"t = {m.group(2)} s", m.group(3)])
+    assert len(drawn) == 1 + 10 * int(m.group(1))  # 10 control periods per tick
 
 
 def test_scene_registry():

@@ -1,8 +1,15 @@
 """``macmujoco controller list`` / ``macmujoco controller run NAME --scene SCENE ...``.
 
 Runs one macro-action controller standalone in a scene until it terminates and prints
-its status, reason, duration (ticks and seconds) and final pose error. Angles on the
-command line are in degrees; positions in metres.
+its status, reason, duration and final pose error. Angles on the command line are in
+degrees; positions in metres.
+
+Ticks and times are counted one way in the summary and in the ``--video`` overlay: the
+tick shown is the number of decision ticks run so far, the one in progress included
+(``tick 0`` only on the first frame, before the physics starts), and ``t`` is the
+simulated time since the scene started (s). The run goes on to the end of the tick in
+which the controller ended, so ``5 ticks, t = 5.00 s`` can end a controller that
+finished at ``t = 4.40 s``; both are printed.
 """
 
 from __future__ import annotations
@@ -72,6 +79,14 @@ def _options(pairs: list[str]) -> dict[str, Any]:
     return out
 
 
+def _first_sentence(doc: str) -> str:
+    """The docstring's first sentence on one line, reST markup removed (the description
+    of a controller without a ``summary``)."""
+    para = " ".join(doc.strip().split("\n\n")[0].split())
+    text = re.sub(r":\w+:`~?([^`]*)`", r"\1", para).replace("``", "")
+    return re.split(r"(?<=[.!?])\s", text, maxsplit=1)[0]
+
+
 def _list() -> int:
     from macmujoco.controllers import CONTROLLERS, controller_class
     from macmujoco.sim.scenes import SCENES
@@ -79,8 +94,7 @@ def _list() -> int:
     print("controllers (NAME  --goal format):")
     for name in sorted(CONTROLLERS):
         cls = controller_class(name)
-        doc = cls.summary or re.sub(r":\w+:`~?([^`]*)`", r"\1", (cls.__doc__ or "").strip()
-                                    .split("\n")[0]).replace("``", "")
+        doc = cls.summary or _first_sentence(cls.__doc__ or "")
         print(f"  {name:<14} {cls.goal_help}")
         print(f"  {'':<14} {doc}")
     print("scenes:")
@@ -133,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"controller  {args.name} on {robot.prefix} in scene {args.scene} (seed {args.seed})")
     print(f"status      {ctrl.status.value}")
     print(f"reason      {ctrl.reason}")
-    print(f"duration    {ticks} ticks, {ctrl.elapsed:.2f} s simulated")
+    print(f"duration    {ticks} ticks, t = {sim.time:.2f} s simulated; {_ended(ctrl)}")
     print(f"final pose  x={x:.3f} m  y={y:.3f} m  yaw={math.degrees(yaw):.1f} deg")
     target = ctrl.target_pose()
     if target is not None:
@@ -144,6 +158,24 @@ def run(args: argparse.Namespace) -> int:
     if video is not None:
         print(f"video       {path}")
     return 0 if ctrl.done else 1
+
+
+def _ended(ctrl: Any) -> str:
+    """``"ended at t = 4.40 s"`` (absolute simulated time, s) or ``"still running"``."""
+    if not ctrl.done:
+        return "still running"
+    return f"ended at t = {ctrl.start_time + ctrl.elapsed:.2f} s"
+
+
+def overlay_clock(sim: Any, ctrl: Any, *, in_tick: bool) -> tuple[int, list[str]]:
+    """The overlay's tick and text lines of a frame: ticks run so far, the one in
+    progress included (``in_tick``: the frame is drawn inside a tick, whose counter
+    ``sim.tick`` is advanced only at its end), ``t = ... s`` and, once the controller has
+    ended, when it did; counted and formatted as in the run's summary."""
+    lines = [f"t = {sim.time:.2f} s"]
+    if ctrl.done:
+        lines.append(_ended(ctrl))
+    return sim.tick + int(in_tick), lines
 
 
 class _VideoHook:
@@ -159,14 +191,15 @@ class _VideoHook:
         self.renderer.option.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = int(rays)
         self.writer = VideoWriter(path, fps=1.0 / sim.control_period)
         self.prefix, self.ctrl = prefix, ctrl
-        self(sim)
+        self(sim, in_tick=False)
 
-    def __call__(self, sim: Any) -> None:
+    def __call__(self, sim: Any, in_tick: bool = True) -> None:
         from macmujoco.render import AgentLabel, draw_overlay
 
         frame = self.renderer.render(sim.data)
         label = AgentLabel(self.prefix, self.ctrl.name, self.ctrl.status.value)
-        draw_overlay(frame, [label], tick=sim.tick, lines=[f"t = {sim.time:.1f} s"], copy=False)
+        tick, lines = overlay_clock(sim, self.ctrl, in_tick=in_tick)
+        draw_overlay(frame, [label], tick=tick, lines=lines, copy=False)
         self.writer.write(frame)
 
     def close(self) -> Any:

@@ -347,6 +347,7 @@ class ReachPose(ArmController):
     """
 
     name = "reach_pose"
+    summary = "move the Fetch's grasp frame to a position, optionally pointing down at a yaw"
     goal_help = ("X,Y,Z[,YAW_DEG]: grasp-frame position (m); with a yaw (degrees), "
                  "pointing straight down")
 
@@ -412,6 +413,7 @@ class Grasp(ArmController):
     """
 
     name = "grasp"
+    summary = "pick the scene's tool up from above and lift it"
     goal_help = "(none): grasps the scene's tool"
 
     def __init__(self, robot: Fetch, obj: str, *, approach_height: float = 0.05,
@@ -519,6 +521,7 @@ class Place(ArmController):
     """
 
     name = "place"
+    summary = "carry the held tool to a spot and set it down there"
     goal_help = "X,Y,Z: where the object's origin should rest (m)"
 
     def __init__(self, robot: Fetch, obj: str, target: Sequence[float], *,
@@ -648,6 +651,7 @@ class PickPlace(ArmController):
     """
 
     name = "pick_place"
+    summary = "grasp the scene's tool, then place it at a spot"
     goal_help = "X,Y,Z: where the tool's origin should rest (m)"
 
     #: default height (m) above the target from which the object is lowered.
@@ -718,5 +722,6 @@ class PassToBasket(PickPlace):
     is lowered from 0.06 m above the target, clearing the 0.05 m basket walls."""
 
     name = "pass_to_basket"
+    summary = "grasp the scene's tool and place it in a TurtleBot's basket"
     goal_help = "X,Y,Z: where the tool's origin should rest in the basket (m)"
     place_approach = 0.06

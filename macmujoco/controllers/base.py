@@ -65,7 +65,7 @@ class Controller:
     name: ClassVar[str] = "controller"
     #: how the CLI's ``--goal`` numbers are read (shown by ``controller list``).
     goal_help: ClassVar[str] = ""
-    #: one line for ``controller list`` (default: the docstring's first line).
+    #: one line for ``controller list`` (default: the docstring's first sentence).
     summary: ClassVar[str] = ""
 
     def __init__(self, robot: RobotHandle, *, max_duration: float = 30.0) -> None:
