@@ -151,7 +151,11 @@ def list_checkpoints(run_dir: str | Path) -> list[tuple[int, Path]]:
 
 
 def latest_checkpoint(run_dir: str | Path) -> Path:
-    """Path of the newest checkpoint of ``run_dir`` (FileNotFoundError if none)."""
+    """Path of the newest checkpoint of ``run_dir`` (FileNotFoundError if none, saying
+    whether the directory itself is missing)."""
+    if not Path(run_dir).is_dir():
+        what = "is not a directory" if Path(run_dir).exists() else "does not exist"
+        raise FileNotFoundError(f"run directory {str(run_dir)!r} {what}")
     found = list_checkpoints(run_dir)
     if not found:
         raise FileNotFoundError(

@@ -30,6 +30,7 @@ from learners.config import (
     parse_override,
     preset_names,
 )
+from macmujoco.checks import int_at_least
 from macmujoco.domains import DOMAINS
 
 #: (env, algo) -> the preset holding the authors' settings for it (from the domains'
@@ -51,8 +52,10 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--grid-size", dest="cfg_grid_size", metavar="N", help="grid size N (N x N)")
     g.add_argument("--algo", dest="cfg_algo", choices=ALGOS, help="learning algorithm")
     g.add_argument("--backend", dest="cfg_backend", choices=BACKENDS, help="env backend")
-    g.add_argument("--episodes", dest="cfg_episodes", metavar="N", help="training episodes")
-    g.add_argument("--seed", dest="cfg_seed", metavar="S", help="run seed (any integer >= 0)")
+    g.add_argument("--episodes", dest="cfg_episodes", metavar="N", type=int_at_least(1),
+                   help="training episodes")
+    g.add_argument("--seed", dest="cfg_seed", metavar="S", type=int_at_least(0),
+                   help="run seed (any integer >= 0)")
     g.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config field (repeatable), e.g. --set lr=5e-4")
     g.add_argument("--env-option", dest="env_options", action="append", default=[],
@@ -66,8 +69,11 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_output_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--no-video", action="store_true", help="do not render final.mp4")
-    p.add_argument("--no-plot", action="store_true", help="do not draw curve.png")
+    keeps = "; a resumed run keeps its own choice unless given"
+    p.add_argument("--video", action=argparse.BooleanOptionalAction, default=None,
+                   help=f"render final.mp4 (default: yes{keeps})")
+    p.add_argument("--plot", action=argparse.BooleanOptionalAction, default=None,
+                   help=f"draw curve.png and optimal.json (default: yes{keeps})")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -93,11 +99,13 @@ def add_eval_parser(sub: Any) -> argparse.ArgumentParser:
                        description="Run the saved greedy policy of a run directory, also on "
                                    "the other backend of its domain.")
     p.add_argument("run", help="run directory")
-    p.add_argument("--episodes", type=int, default=20, help="greedy episodes (default 20)")
+    p.add_argument("--episodes", type=int_at_least(1), default=20,
+                   help="greedy episodes (default 20)")
     p.add_argument("--backend", choices=BACKENDS, help="evaluate on this backend")
     p.add_argument("--env-option", dest="env_options", action="append", default=[],
                    metavar="KEY=VALUE", help="change an env option, e.g. turtlebot_speed=0.8")
-    p.add_argument("--seed", type=int, help="evaluation seed (default: the run's seed)")
+    p.add_argument("--seed", type=int_at_least(0),
+                   help="evaluation seed (default: the run's seed)")
     p.add_argument("--checkpoint", help="a checkpoint file (default: the newest)")
     p.add_argument("--video", metavar="OUT.mp4", help="also render one greedy episode")
     p.add_argument("--json", metavar="PATH", help="write the per-episode report as JSON")
@@ -110,8 +118,10 @@ def add_plot_parser(sub: Any) -> argparse.ArgumentParser:
                                    "over neighbouring points, scripted optimal return "
                                    "dash-dot; runs are grouped by their config.")
     p.add_argument("runs", nargs="+", help="run directories, globs or sweep directories")
-    p.add_argument("--out", default="curves.png", help="output image (.png/.pdf/.svg)")
-    p.add_argument("--smooth", type=int, default=10, help="moving-average window (points)")
+    p.add_argument("--out", default="curves.png",
+                   help="output image (.png/.pdf/.svg; default curves.png)")
+    p.add_argument("--smooth", type=int_at_least(1), default=10,
+                   help="moving-average window in evaluation points (default 10; 1: none)")
     p.add_argument("--title", help="figure title (default: the domain)")
     p.add_argument("--no-optimal", action="store_true", help="leave out the optimal line")
     return p
@@ -123,7 +133,8 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
                                    "process with one torch thread; existing seed runs are "
                                    "resumed. Ends with OUT/curves.png.")
     p.add_argument("--seeds", default="0-7", help="e.g. 0-7 or 0,3,5 (default 0-7)")
-    p.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
+    p.add_argument("--workers", type=int_at_least(1), default=2,
+                   help="parallel processes (default 2)")
     _add_config_args(p)
     p.add_argument("--out", metavar="DIR", help="sweep directory (default: runs/<name>_sweep)")
     p.add_argument("--video", action="store_true", help="also render final.mp4 per seed")

@@ -3,7 +3,9 @@ argument, the value and what is allowed."""
 
 from __future__ import annotations
 
+import argparse
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,3 +57,22 @@ def check_probability(name: str, value: Any) -> float:
             or not 0.0 <= float(value) <= 1.0:
         raise ValueError(f"{name}={value!r} must be a probability in [0, 1]")
     return float(value)
+
+
+def int_at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type=`` for integer flags: the text as an int >= ``minimum``, else an
+    ``argparse.ArgumentTypeError`` that the parser prints as one line, e.g.
+    ``argument --episodes: -5 is not an integer >= 1`` (the one wording of the check for
+    every command-line tool)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            raise argparse.ArgumentTypeError(f"{text} is not an integer >= {minimum}")
+        return value
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse

@@ -187,12 +187,12 @@ def test_resume_through_the_cli(tmp_path):
 @pytest.mark.parametrize("argv, needle", [
     (["train", "--set", "foo=1"], "foo"),
     (["train", "--lr", "abc"], "lr"),
-    (["train", "--episodes", "1.5"], "episodes"),
     (["train", "--set", "mlp_sizes=[a]"], "mlp_sizes"),
     (["train", "--config", "no_such_preset"], "no_such_preset"),
     (["train", "--env-option", "speed"], "key=value"),
-    (["train", "--resume", "/nonexistent/run"], "no checkpoint"),
-    (["eval", "/nonexistent/run"], "no checkpoint"),
+    (["train", "--resume", "/nonexistent/run"], "run directory '/nonexistent/run' does not exist"),
+    (["eval", "/nonexistent/run"], "run directory '/nonexistent/run' does not exist"),
+    (["eval", str(REPO / "tests")], "no checkpoint in"),
     (["sweep", "--seeds", "5-2"], "--seeds"),
     (["sweep", "--seeds", "0-1", "--seed", "3"], "--seeds"),
     (["plot", "/nonexistent/run", "--out", "x.png"], "no run directories"),
@@ -202,11 +202,50 @@ def test_bad_input_gives_an_error_naming_it(argv, needle, capsys):
     assert needle in capsys.readouterr().err
 
 
-def test_unknown_algorithm_is_refused_by_the_parser(capsys):
+def parse_error(capsys, *argv: str) -> str:
+    """The stderr of a command line the parser refuses (exit code 2)."""
     with pytest.raises(SystemExit) as exc:
-        main(["train", "--algo", "qmix"])
+        main(list(argv))
     assert exc.value.code == 2
-    assert "qmix" in capsys.readouterr().err
+    return capsys.readouterr().err
+
+
+def test_unknown_algorithm_is_refused_by_the_parser_in_one_line(capsys):
+    err = parse_error(capsys, "train", "--algo", "qmix")
+    assert err.count("\n") == 1 and "usage" not in err
+    assert err.startswith("macmujoco train: error: argument --algo: invalid choice: 'qmix'")
+    assert all(algo in err for algo in ("dec-hddrqn", "cen-ddrqn", "dec-hdrqn"))
+
+
+@pytest.mark.parametrize("argv, flag, value, minimum", [
+    (["eval", "runs/x", "--episodes", "-5"], "--episodes", "-5", 1),
+    (["rollout", "BoxPushing-v0", "--episodes", "-5"], "--episodes", "-5", 1),
+    (["train", "--episodes", "-5"], "--episodes", "-5", 1),
+    (["train", "--episodes", "1.5"], "--episodes", "1.5", 1),
+    (["sweep", "--workers", "0"], "--workers", "0", 1),
+    (["plot", "runs/x", "--smooth", "0"], "--smooth", "0", 1),
+    (["eval", "runs/x", "--seed", "-1"], "--seed", "-1", 0),
+    (["controller", "run", "turn", "--max-ticks", "0"], "--max-ticks", "0", 1),
+])
+def test_integer_flags_share_one_check_and_wording(argv, flag, value, minimum, capsys):
+    err = parse_error(capsys, *argv)
+    prog = " ".join(["macmujoco", argv[0], *(["run"] if argv[0] == "controller" else [])])
+    assert err == (f"{prog}: error: argument {flag}: {value} is not an integer "
+                   f">= {minimum}\n")
+
+
+def test_resume_keeps_the_runs_output_choices(tmp_path):
+    run = tmp_path / "r"
+    assert main(["train", "--algo", "dec-hddrqn", *TINY_FLAGS, "--out", str(run), "--quiet",
+                 "--no-video", "--no-plot"]) == 0
+    assert json.loads((run / "outputs.json").read_text()) == {"plot": False, "video": False}
+    assert main(["train", "--resume", str(run), "--episodes", "12", "--quiet"]) == 0
+    assert not (run / "final.mp4").exists() and not (run / "curve.png").exists()
+    # a flag given on resume wins, and is what the next resume keeps
+    assert main(["train", "--resume", str(run), "--episodes", "14", "--quiet", "--plot"]) == 0
+    assert (run / "curve.png").exists() and not (run / "final.mp4").exists()
+    assert json.loads((run / "outputs.json").read_text()) == {"plot": True, "video": False}
+    assert len(rows(run)) == 14
 
 
 def test_train_init_from_a_saved_run(trained, tmp_path):

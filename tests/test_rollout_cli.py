@@ -241,7 +241,6 @@ def test_random_policy_is_reproducible(tiny, tmp_path):
     (["--video", "v.mp4", "--camera", "top"], "has no camera option"),
     (["--video", "v.mp4", "--size", "0x5"], "width"),
     (["--video", "v.mp4", "--size", "big"], "WIDTHxHEIGHT"),
-    (["--episodes", "0"], "--episodes 0"),
     (["--grid-size", "5", "--env-option", "grid_size=5"], "grid size once"),
 ])
 def test_bad_input_gives_clear_error(tiny, tmp_path, monkeypatch, capsys, args, message):
@@ -256,8 +255,11 @@ def test_bad_input_gives_clear_error(tiny, tmp_path, monkeypatch, capsys, args, 
 def test_unknown_env_and_backend(capsys):
     assert main(["rollout", "Nope-v0"]) == 2
     assert "unknown environment 'Nope-v0'" in capsys.readouterr().err
-    assert main(["rollout", "BoxPushing-v0", "--backend", "toy"]) == 2
-    assert "unknown backend 'toy'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["rollout", "BoxPushing-v0", "--backend", "toy"])
+    err = capsys.readouterr().err  # one line (the choices are quoted on some Pythons)
+    assert err.count("\n") == 1 and "mujoco" in err and "abstract" in err
+    assert err.startswith("macmujoco rollout: error: argument --backend: invalid choice: 'toy'")
 
 
 def test_parse_values():

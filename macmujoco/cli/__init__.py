@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 #: subcommand -> module that implements it (add yours here).
 SUBCOMMANDS: dict[str, str] = {
@@ -22,8 +23,17 @@ SUBCOMMANDS: dict[str, str] = {
 }
 
 
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, ``macmujoco train: error: argument
+    --algo: invalid choice: 'ppo' (choose from ...)``, like every other input error of the
+    console script (no usage block); its subcommands' parsers are of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="macmujoco",
         description="Macro-action multi-robot RL in MuJoCo: train, evaluate, render, test controllers.",
     )

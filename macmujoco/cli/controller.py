@@ -20,6 +20,8 @@ import math
 import re
 from typing import Any
 
+from macmujoco.checks import int_at_least
+
 _RUN_HELP = "run one controller in a scene until it terminates"
 
 
@@ -38,11 +40,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         "scene's default goal)")
     r.add_argument("--start", default=None,
                    help="robot start X,Y,YAW_DEG (m, m, degrees) or 'random' (from --seed)")
-    r.add_argument("--seed", type=int, default=0, help="scene seed (default 0)")
+    r.add_argument("--seed", type=int_at_least(0), default=0, help="scene seed (default 0)")
     r.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="controller keyword option, e.g. cruise_speed=0.8 (repeatable)")
-    r.add_argument("--max-ticks", type=int, default=None,
-                   help="stop after this many decision ticks even if still running")
+    r.add_argument("--max-ticks", type=int_at_least(1), default=None,
+                   help="stop after this many decision ticks even if still running "
+                        "(default: the controller's time limit)")
     r.add_argument("--video", default=None, help="write a video (.mp4 or .gif) of the run")
     r.add_argument("--camera", default="overview", help="camera for --video (default overview)")
     r.add_argument("--size", default="640x480", help="video frame size WxH (default 640x480)")
@@ -133,8 +136,6 @@ def run(args: argparse.Namespace) -> int:
     ctrl = cls.from_goal(robot, goal, **options)
     ctrl.start(sim)
     max_ticks = args.max_ticks or int(math.ceil(ctrl.max_duration / sim.decision_tick)) + 1
-    if max_ticks < 1:
-        raise ValueError(f"--max-ticks={args.max_ticks!r} must be >= 1")
 
     video = _video_hook(args, sim, robot.prefix, ctrl) if args.video else None
     try:

@@ -11,8 +11,6 @@ __all__ = ["add_parser", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.smooth < 1:
-        raise ValueError(f"--smooth {args.smooth} must be >= 1")
     out = plot_runs(args.runs, args.out, window=args.smooth, title=args.title,
                     optimal=not args.no_optimal)
     print(f"curves: {out}")

@@ -23,7 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from macmujoco.checks import int_at_least
 from macmujoco.cli.options import parse_env_options
+from macmujoco.domains.box_pushing import spec as box_pushing_spec
+from macmujoco.domains.capture_target import spec as capture_target_spec
+from macmujoco.envs.spec import BACKENDS
 from macmujoco.policies import default_policy, make_policy, policy_names, run_episode
 from macmujoco.registry import env_class
 
@@ -93,13 +97,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         description=__doc__.split("\n\n")[0],
     )
     p.add_argument("env_id", metavar="ENV_ID", help="e.g. BoxPushing-v0")
-    p.add_argument("--backend", default="mujoco", help="mujoco (physics) or abstract")
-    p.add_argument("--grid-size", type=int, default=None, help="grid cells per side")
+    p.add_argument("--backend", default="mujoco", choices=BACKENDS,
+                   help="mujoco (physics, default) or abstract (the paper's reference dynamics)")
+    p.add_argument("--grid-size", type=int_at_least(1), default=None, metavar="N",
+                   help=f"grid cells per side: Box Pushing {box_pushing_spec.MIN_SIZE}-"
+                        f"{box_pushing_spec.MAX_SIZE}, Capture Target "
+                        f"{capture_target_spec.MIN_SIZE}-{capture_target_spec.MAX_SIZE} "
+                        "(4-30 in MuJoCo); default: the env's own (10); the Warehouse has "
+                        "no grid")
     p.add_argument("--policy", default=None,
                    help="policy name: optimal, scripted, random, ... (default: the domain's "
                         "optimal or scripted policy)")
-    p.add_argument("--episodes", type=int, default=1, help="number of episodes (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode k uses seed+k")
+    p.add_argument("--episodes", type=int_at_least(1), default=1,
+                   help="number of episodes (default 1)")
+    p.add_argument("--seed", type=int_at_least(0), default=0,
+                   help="seed of episode 0; episode k uses seed+k (default 0)")
     p.add_argument("--video", default=None, help="record episode 0 to this .mp4 or .gif")
     p.add_argument("--env-option", action="append", default=[], metavar="KEY=VALUE",
                    help="extra environment option (repeatable); values parse as int/float/bool/str")
@@ -107,7 +119,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--camera", default=None, help="camera name (MuJoCo envs)")
     p.add_argument("--fps", type=float, default=None,
                    help="video playback rate (default: simulated real time, or the env's render_fps)")
-    p.add_argument("--frames-per-tick", type=int, default=None,
+    p.add_argument("--frames-per-tick", type=int_at_least(1), default=None,
                    help="frames per decision tick for MuJoCo envs (default about 10)")
     p.add_argument("--json", default=None, metavar="PATH", help="write the per-episode results")
     return p
@@ -118,10 +130,6 @@ def run(args: argparse.Namespace) -> int:
     from macmujoco.render.renderer import parse_size
     from macmujoco.render.video import check_video_path
 
-    if args.episodes < 1:
-        raise ValueError(f"--episodes {args.episodes} must be >= 1")
-    if args.seed < 0:
-        raise ValueError(f"--seed {args.seed} must be >= 0")
     options = parse_env_options(args.env_option)
     if args.grid_size is not None:
         if "grid_size" in options:

@@ -9,6 +9,7 @@ Torch and the renderer are imported only when it runs (``macmujoco --help`` stay
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,10 @@ from learners.cli import (
 from learners.cli import add_train_parser as add_parser
 from learners.config import parse_override
 
-__all__ = ["add_parser", "end_of_run_outputs", "run"]
+__all__ = ["OUTPUT_CHOICES", "add_parser", "end_of_run_outputs", "output_choices", "run"]
+
+#: the run directory's record of ``train``'s output choices (``--plot``/``--video``)
+OUTPUT_CHOICES = "outputs.json"
 
 
 def end_of_run_outputs(*, plot: bool, video: bool) -> dict[str, Any]:
@@ -40,10 +44,23 @@ def end_of_run_outputs(*, plot: bool, video: bool) -> dict[str, Any]:
     return outputs
 
 
+def output_choices(args: argparse.Namespace, run_dir: Path | None) -> dict[str, bool]:
+    """``{"plot": ..., "video": ...}`` for this ``train``: the flags given (``--plot``,
+    ``--no-video``, ...), else the choices recorded in ``run_dir/outputs.json`` by the
+    run being resumed (``run_dir``; None for a new run), else both True."""
+    recorded: dict[str, bool] = {}
+    path = None if run_dir is None else Path(run_dir) / OUTPUT_CHOICES
+    if path is not None and path.is_file():
+        recorded = json.loads(path.read_text())
+    return {k: bool(getattr(args, k) if getattr(args, k) is not None else recorded.get(k, True))
+            for k in ("plot", "video")}
+
+
 def run(args: argparse.Namespace) -> int:
     from learners.train import RESUMABLE_CHANGES, Trainer  # torch
 
     progress = not args.quiet
+    choices = output_choices(args, args.resume)
     if args.resume:
         given = dict(parse_override(o) for o in flag_overrides(args) + list(args.overrides))
         bad = [k for k in given if k not in RESUMABLE_CHANGES]
@@ -78,9 +95,9 @@ def run(args: argparse.Namespace) -> int:
               f"{f', {cfg.grid_size}x{cfg.grid_size}' if cfg.grid_size else ''}) for "
               f"{cfg.episodes} episodes, seed {cfg.seed}, base config {name!r} -> {out}",
               file=sys.stderr)
+    (Path(trainer.run_dir) / OUTPUT_CHOICES).write_text(json.dumps(choices) + "\n")
     try:
-        result = trainer.train(outputs=end_of_run_outputs(plot=not args.no_plot,
-                                                          video=not args.no_video))
+        result = trainer.train(outputs=end_of_run_outputs(**choices))
     except KeyboardInterrupt:
         print(f"\ninterrupted; continue with: macmujoco train --resume {trainer.run_dir}",
               file=sys.stderr)
