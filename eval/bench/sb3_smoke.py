@@ -29,6 +29,7 @@ import gymnasium
 import numpy as np
 
 from eval.bench.report import header, print_table, write_json
+from macmujoco.checks import int_at_least
 
 GAMMA = 0.95
 #: offset of the evaluation seeds from the training seed
@@ -100,17 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--env", default="BoxPushing-v0", help="environment id (default BoxPushing-v0)")
     p.add_argument("--backend", default="abstract", choices=("abstract", "mujoco"),
                    help="env backend (default abstract)")
-    p.add_argument("--grid-size", type=int, default=4, help="grid cells per side (default 4)")
-    p.add_argument("--steps", type=int, default=5000,
+    p.add_argument("--grid-size", type=int_at_least(1), default=4, help="grid cells per side (default 4)")
+    p.add_argument("--steps", type=int_at_least(1), default=5000,
                    help="PPO training steps, decision ticks (default 5000)")
-    p.add_argument("--episodes", type=int, default=20,
+    p.add_argument("--episodes", type=int_at_least(1), default=20,
                    help="evaluation episodes before and after (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument("--seed", type=int_at_least(0), default=0, help="training seed (default 0)")
     p.add_argument("--json", help="also write the figures to this JSON file")
     args = p.parse_args(argv)
-    for flag, value in (("--steps", args.steps), ("--episodes", args.episodes)):
-        if value < 1:
-            p.error(f"{flag} {value} must be >= 1")
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
