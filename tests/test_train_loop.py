@@ -132,8 +132,11 @@ def test_save_checkpoint_keeps_the_newest(tmp_path):
         ckpt.save_checkpoint(tmp_path, e, {"episode": e}, keep=2)
     assert [e for e, _ in ckpt.list_checkpoints(tmp_path)] == [20, 30]
     assert ckpt.load(ckpt.latest_checkpoint(tmp_path))["episode"] == 30
-    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+    with pytest.raises(FileNotFoundError, match="'.*nothing' does not exist"):
         ckpt.latest_checkpoint(tmp_path / "nothing")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        ckpt.latest_checkpoint(tmp_path / "empty")
 
 
 def test_global_rng_state_round_trip(tmp_path):
