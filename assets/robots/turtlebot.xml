@@ -31,10 +31,19 @@ contact points and jitters), sphere casters, box plates for deck and basket.
 
   <default>
     <!-- Visual budget: every visible geom costs a draw call, which matters with
-         software OpenGL, so the body is drawn with 15 primitives; sites are in the
-         hidden group 4. -->
+         software OpenGL, so the body is drawn with 20 primitives; sites are in the
+         hidden group 4.
+         Looks (TurtleBot 2): a dark Kobuki shell, two plates on standoffs (the top
+         one, the deck, in the robot's accent colour: blue, purple, ... per robot, set
+         by the scene composer on the `accent` material), a dark wire basket with a
+         white arrow on its floor pointing forward, a lidar turret at the front of
+         the deck and the tyres showing at the sides. No colour is shared with the
+         domains' boxes (orange / brown-red) or targets.
+         Visual geoms stay out of the rangefinders' plane (z = 0.09 m) unless they
+         lie inside the shell, so the rays of the other robot hit what they hit
+         before. -->
     <default class="tb">
-      <!-- visual-only geoms -->
+      <!-- visual-only geoms: no contacts, no mass (the dynamics do not see them) -->
       <default class="tb_visual">
         <geom contype="0" conaffinity="0" group="1" density="0"/>
       </default>
@@ -47,10 +56,15 @@ contact points and jitters), sphere casters, box plates for deck and basket.
 
   <asset>
     <material name="shell" rgba="0.15 0.15 0.17 1"/>
-    <material name="deck" rgba="0.55 0.45 0.35 1"/>
-    <material name="basket" rgba="0.85 0.55 0.15 1"/>
+    <!-- the robot's colour; WorldBuilder.add_robot sets it per robot -->
+    <material name="accent" rgba="0.2 0.45 0.9 1"/>
+    <material name="plate" rgba="0.28 0.28 0.3 1"/>
+    <material name="basket" rgba="0.22 0.22 0.24 1"/>
+    <material name="arrow" rgba="0.97 0.97 0.95 1"/>
     <material name="tyre" rgba="0.05 0.05 0.05 1"/>
-    <material name="sensor" rgba="0.1 0.5 0.9 1"/>
+    <material name="hub" rgba="0.6 0.6 0.62 1"/>
+    <material name="standoff" rgba="0.75 0.75 0.75 1"/>
+    <material name="sensor" rgba="0.35 0.35 0.38 1"/>
   </asset>
 
   <worldbody>
@@ -72,13 +86,16 @@ contact points and jitters), sphere casters, box plates for deck and basket.
       <geom name="caster_back" class="tb_collision" type="sphere" size="0.015"
             pos="-0.13 0 0.015" condim="1" priority="1" friction="0 0 0" mass="0.02"/>
 
-      <!-- TurtleBot 2 deck: standoffs and two plates (0.5 kg together) -->
-      <geom name="post_fl" class="tb_visual" type="cylinder" size="0.006 0.05" pos="0.09 0.09 0.155" rgba="0.7 0.7 0.7 1"/>
-      <geom name="post_fr" class="tb_visual" type="cylinder" size="0.006 0.05" pos="0.09 -0.09 0.155" rgba="0.7 0.7 0.7 1"/>
-      <geom name="post_bl" class="tb_visual" type="cylinder" size="0.006 0.05" pos="-0.09 0.09 0.155" rgba="0.7 0.7 0.7 1"/>
-      <geom name="post_br" class="tb_visual" type="cylinder" size="0.006 0.05" pos="-0.09 -0.09 0.155" rgba="0.7 0.7 0.7 1"/>
+      <!-- TurtleBot 2 deck: standoffs and two plates (0.5 kg together, on the deck);
+           the lower plate (z = 0.14 m) is drawn only -->
+      <geom name="post_fl" class="tb_visual" type="cylinder" size="0.006 0.05" pos="0.09 0.09 0.155" material="standoff"/>
+      <geom name="post_fr" class="tb_visual" type="cylinder" size="0.006 0.05" pos="0.09 -0.09 0.155" material="standoff"/>
+      <geom name="post_bl" class="tb_visual" type="cylinder" size="0.006 0.05" pos="-0.09 0.09 0.155" material="standoff"/>
+      <geom name="post_br" class="tb_visual" type="cylinder" size="0.006 0.05" pos="-0.09 -0.09 0.155" material="standoff"/>
+      <geom name="plate" class="tb_visual" type="cylinder" size="0.16 0.004" pos="0 0 0.14"
+            material="plate"/>
       <geom name="deck" class="tb_collision" type="cylinder" size="0.16 0.005" pos="0 0 0.21"
-            mass="0.5" material="deck" group="1"/>
+            mass="0.5" material="accent" group="1"/>
 
       <!-- basket on the deck: 0.18 x 0.18 m floor, 0.05 m walls, 0.3 kg; holds a
            ~0.1 m tool. Walls have a little friction so a carried tool does not slide
@@ -94,12 +111,23 @@ contact points and jitters), sphere casters, box plates for deck and basket.
       <geom name="basket_wall_r" class="tb_collision" type="box" size="0.092 0.004 0.025"
             pos="0 -0.096 0.248" mass="0.045" material="basket" group="1"/>
       <site name="basket" pos="0 0 0.235" size="0.01" group="4"/>
+      <!-- heading marker: a white arrow on the basket floor (shaft and a chevron head,
+           0.15 m long, pointing along +x), 1 mm thick, flush with the floor's top -->
+      <geom name="arrow_shaft" class="tb_visual" type="box" size="0.045 0.011 0.0006"
+            pos="-0.02 0 0.2236" material="arrow"/>
+      <geom name="arrow_head_l" class="tb_visual" type="box" size="0.04 0.011 0.0006"
+            pos="0.045 0.024 0.2236" euler="0 0 -0.7854" material="arrow"/>
+      <geom name="arrow_head_r" class="tb_visual" type="box" size="0.04 0.011 0.0006"
+            pos="0.045 -0.024 0.2236" euler="0 0 0.7854" material="arrow"/>
+      <!-- lidar turret at the front of the deck (drawn only): heading from the side -->
+      <geom name="lidar" class="tb_visual" type="cylinder" size="0.026 0.02" pos="0.128 0 0.235"
+            material="sensor"/>
 
       <!-- forward rangefinder fan (like a low-cost sonar/IR array): three rays at
            -25, 0, +25 degrees, 6 cm above the floor, from the front of the shell.
            A rangefinder measures along its site's +z axis, set with zaxis. -->
       <geom name="ranger" class="tb_visual" type="box" size="0.01 0.03 0.008"
-            pos="0.17 0 0.09" material="sensor"/>
+            pos="0.17 0 0.09" rgba="0.1 0.5 0.9 1"/>
       <site name="range_left" pos="0.179 0.02 0.09" zaxis="0.9063 0.4226 0" size="0.005"
             group="4"/>
       <site name="range_center" pos="0.179 0 0.09" zaxis="1 0 0" size="0.005"
@@ -119,15 +147,17 @@ contact points and jitters), sphere casters, box plates for deck and basket.
         <joint name="wheel_left" type="hinge" axis="0 1 0" damping="0.001" armature="0.004"/>
         <geom name="wheel_left" class="tb_collision" type="sphere" size="0.035" mass="0.1"
               friction="1.0 0.005 0.0001"/>
-        <geom name="tyre_left" class="tb_visual" type="cylinder" size="0.035 0.011"
-              zaxis="0 1 0" material="tyre"/>
+        <!-- drawn tyre: outboard of the collision sphere so that it shows under and
+             beside the shell (below the rangefinders' plane: top at z = 0.07 m) -->
+        <geom name="tyre_left" class="tb_visual" type="cylinder" size="0.035 0.012"
+              pos="0 0.052 0" zaxis="0 1 0" material="tyre"/>
       </body>
       <body name="wheel_right" pos="0 -0.115 0.035">
         <joint name="wheel_right" type="hinge" axis="0 1 0" damping="0.001" armature="0.004"/>
         <geom name="wheel_right" class="tb_collision" type="sphere" size="0.035" mass="0.1"
               friction="1.0 0.005 0.0001"/>
-        <geom name="tyre_right" class="tb_visual" type="cylinder" size="0.035 0.011"
-              zaxis="0 1 0" material="tyre"/>
+        <geom name="tyre_right" class="tb_visual" type="cylinder" size="0.035 0.012"
+              pos="0 -0.052 0" zaxis="0 1 0" material="tyre"/>
       </body>
     </body>
   </worldbody>

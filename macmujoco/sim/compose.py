@@ -33,6 +33,13 @@ ROBOTS: dict[str, type[RobotHandle]] = {r.kind: r for r in (TurtleBot, Fetch)}
 
 WALL_NAMES = ("wall_south", "wall_north", "wall_west", "wall_east")
 
+#: colours (rgba) given in turn to the ``accent`` material of the robots that have one
+#: (the TurtleBot's deck): blue, purple, teal, pink; none near the orange, brown-red,
+#: red, yellow or green of the domains' boxes, targets, tools and goal areas.
+ROBOT_ACCENTS: tuple[tuple[float, float, float, float], ...] = (
+    (0.2, 0.45, 0.9, 1.0), (0.62, 0.3, 0.85, 1.0), (0.1, 0.65, 0.75, 1.0),
+    (0.9, 0.35, 0.65, 1.0))
+
 
 def load_model(relpath: str, name: str) -> mjcf.RootElement:
     """Parse an MJCF asset (e.g. ``"objects/light_box.xml"``) and name it ``name``.
@@ -160,7 +167,8 @@ class WorldBuilder:
         """Attach a robot under ``prefix`` (e.g. ``"tb0"``) at pose (x, y, yaw): ``kind``
         is its entity class (:class:`~macmujoco.sim.robots.TurtleBot`,
         :class:`~macmujoco.sim.fetch.Fetch`) or that class's name (:data:`ROBOTS`); the
-        entity's MJCF is attached and ``build()`` gives it its handle.
+        entity's MJCF is attached and ``build()`` gives it its handle. A robot whose MJCF
+        has an ``accent`` material gets the next colour of :data:`ROBOT_ACCENTS`.
 
         Returns the attachment frame (a PyMJCF body carrying the free joint; with
         ``free=False`` the base is bolted to the world there, for robots that never
@@ -170,7 +178,12 @@ class WorldBuilder:
             if kind not in ROBOTS:
                 raise KeyError(f"unknown robot kind {kind!r}; valid kinds: {sorted(ROBOTS)}")
             kind = ROBOTS[kind]
-        return self._attach(prefix, load_model(kind.asset, prefix), pose, kind, free=free)
+        model = load_model(kind.asset, prefix)
+        accent = model.find("material", "accent")
+        if accent is not None:  # a colour per robot of this kind, in the order added
+            n = sum(1 for e in self.entities.values() if e.robot is kind)
+            accent.rgba = list(ROBOT_ACCENTS[n % len(ROBOT_ACCENTS)])
+        return self._attach(prefix, model, pose, kind, free=free)
 
     def add_object(self, prefix: str, model: mjcf.RootElement | str,
                    pose: tuple[float, float, float], *, free: bool = True) -> mjcf.Element:
