@@ -1,7 +1,8 @@
 <!--
-  Hammer (small, 0.112 m x 0.06 m x 0.024 m; 0.30 kg): a square wooden handle and a steel
-  head. Frame: origin at the grasp point (handle centre), +x along the handle towards the
-  head, z up; the tool rests on the table with its bottom face at z = -0.012 m.
+  Hammer (small, 0.112 m x 0.06 m x 0.024 m; 0.30 kg): a square handle, painted red so
+  that it stands out on the wooden table, and a steel head. Frame: origin at the grasp
+  point (handle centre), +x along the handle towards the head, z up; the tool rests on
+  the table with its bottom face at z = -0.012 m.
   The composer adds the free joint to the attachment frame.
   Graspable by a parallel gripper across the handle (0.024 m wide, along y). Only the
   handle collides.
@@ -16,7 +17,7 @@
     <body name="tool" childclass="tool">
       <!-- handle 0.09 m long, 0.15 kg -->
       <geom name="handle" type="box" size="0.045 0.012 0.012" pos="-0.01 0 0" mass="0.15"
-            rgba="0.6 0.4 0.2 1"/>
+            rgba="0.8 0.17 0.12 1"/>
       <!-- head 0.024 x 0.06 m, 0.15 kg; drawn and weighed but not collided (the tool
            rests on its handle: the centre of mass, 0.0175 m towards the head, lies over
            the handle), which keeps a resting tool at four contacts -->

@@ -10,6 +10,22 @@
   velocity limits in rad/s, effort limits in N m / N); masses in kg are the URDF link
   masses, put on one primitive geom per link so the inertia is that of the shape.
 
+  Published dimensions this model is checked against (Fetch Robotics data sheet and
+  URDF; heights above the floor, torso down .. torso up):
+    * base: 0.56 m diameter (here a 0.28 m radius cylinder, top at 0.365 m);
+    * torso lift: 0 .. 0.386 m (the data sheet rounds to 0.4 m); torso_lift_link at
+      (-0.0869, 0, 0.3774) m from the base, so its frame is at 0.377 .. 0.763 m;
+    * shoulder (shoulder_pan_joint, 0.3486 m above torso_lift_link): 0.726 .. 1.112 m
+      (data sheet: shoulder height 0.73 .. 1.11 m);
+    * head pan joint 0.603 m above torso_lift_link (0.980 .. 1.366 m), head tilt joint
+      a further 0.058 m (1.038 .. 1.424 m); top of the head 1.108 .. 1.494 m here
+      (data sheet: robot height 1.096 .. 1.491 m).
+  The real torso_lift_link is a column from the base's shroud up to the head; here its
+  collision box (10.8 kg) ends at 0.43 m above the link frame, and the column's upper
+  part and the telescoping part below it are drawn only (visual geoms `torso_upper`,
+  `torso_column`), with a fixed shroud on the base (`torso_shroud`), so the head sits on
+  the torso at every lift.
+
   Collision filtering: every geom of the robot has contype=2 conaffinity=1, so it
   touches the default (1/1) world (floor, tables, tools, other robots) but never itself:
   (2 & 1) == 0 both ways. Visual-only geoms (group 1) have contype=conaffinity=0.
@@ -70,6 +86,10 @@
       <geom name="caster_front" class="caster" type="sphere" size="0.03" pos="0.19 0 0.03" mass="0.2"/>
       <geom name="caster_back" class="caster" type="sphere" size="0.03" pos="-0.19 0 0.03" mass="0.2"/>
       <site name="base_center" pos="0 0 0" size="0.01"/>
+      <!-- the fixed shroud the torso rises from (drawn only): 0.365 .. 0.5 m, around
+           the torso column (its axis at x = -0.097 m) -->
+      <geom name="torso_shroud" class="visual" type="box" size="0.105 0.165 0.0675"
+            pos="-0.097 0 0.4325" rgba="0.85 0.85 0.85 1"/>
 
       <!-- wheels: 4.35 kg each; continuous; effort 8.85 N m, max 17 rad/s (~1 m/s) -->
       <body name="l_wheel_link" pos="0.0012 0.18738 0.0613">
@@ -90,6 +110,13 @@
         <joint name="torso_lift_joint" type="slide" axis="0 0 1" range="0 0.386"
                damping="500" armature="5"/>
         <geom name="torso" type="box" size="0.09 0.15 0.2" pos="-0.01 0 0.23" mass="10.8"/>
+        <!-- drawn only: the torso's upper part up to the head pan joint (0.43 .. 0.603 m
+             above the link frame) and the telescoping column below the collision box
+             (-0.36 .. 0.03 m: inside the base at lift 0, inside the shroud at full lift) -->
+        <geom name="torso_upper" class="visual" type="box" size="0.09 0.15 0.0865"
+              pos="-0.01 0 0.5165" rgba="0.85 0.85 0.85 1"/>
+        <geom name="torso_column" class="visual" type="box" size="0.07 0.12 0.195"
+              pos="-0.01 0 -0.165" rgba="0.7 0.7 0.72 1"/>
 
         <!-- head: pan +-1.57 rad, tilt -0.76 .. 1.45 rad, 1.57 rad/s; 2.26 / 0.91 kg -->
         <body name="head_pan_link" pos="0.053125 0 0.603" gravcomp="1">

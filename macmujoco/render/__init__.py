@@ -3,7 +3,8 @@
 * :class:`OffscreenRenderer` (``renderer.py``): ``uint8`` RGB frames of any MjModel/MjData
   from a named or free camera, one reused OpenGL context.
 * :func:`draw_overlay`, :func:`agent_labels`, :func:`progress_bar` (``overlay.py``):
-  per-agent macro-action labels, tick/return line, extra lines, progress bars.
+  per-agent macro-action labels, tick/return line, extra lines, progress bars;
+  :func:`paste_inset`: a second view in a corner.
 * :class:`VideoWriter` (``video.py``): MP4 (H.264) or GIF by file extension.
 * :func:`measure_render_fps` (``bench.py``): render + overlay + encode throughput.
 """
@@ -14,6 +15,7 @@ from macmujoco.render.overlay import (
     agent_labels,
     draw_overlay,
     draw_text,
+    paste_inset,
     progress_bar,
 )
 from macmujoco.render.renderer import (
@@ -38,6 +40,7 @@ __all__ = [
     "draw_text",
     "measure_render_cost",
     "measure_render_fps",
+    "paste_inset",
     "parse_size",
     "progress_bar",
     "resolve_camera",

@@ -199,3 +199,24 @@ def progress_bar(frame: np.ndarray, done: int, current: float, total: int, *,
     frame[y0:y1, x0] = WHITE
     frame[y0:y1, x1 - 1] = WHITE
     return frame
+
+
+def paste_inset(frame: np.ndarray, inset: np.ndarray, x: int, y: int, *,
+                border: Color = WHITE) -> np.ndarray:
+    """Copy ``inset`` (an RGB frame) into ``frame`` in place with its top-left corner at
+    pixel (x, y), inside a 1-pixel ``border``; parts outside ``frame`` are cut off.
+    Returns ``frame``."""
+    _check_frame(frame)
+    _check_frame(inset)
+    H, W = frame.shape[:2]
+    h, w = inset.shape[:2]
+    x0, y0, x1, y1 = max(0, x), max(0, y), min(W, x + w), min(H, y + h)
+    if x1 <= x0 or y1 <= y0:
+        return frame
+    frame[y0:y1, x0:x1] = inset[y0 - y:y1 - y, x0 - x:x1 - x]
+    bx0, by0, bx1, by1 = max(0, x - 1), max(0, y - 1), min(W - 1, x + w), min(H - 1, y + h)
+    frame[by0, bx0:bx1 + 1] = border
+    frame[by1, bx0:bx1 + 1] = border
+    frame[by0:by1 + 1, bx0] = border
+    frame[by0:by1 + 1, bx1] = border
+    return frame

@@ -4,7 +4,8 @@ A :class:`WorldBuilder` makes a rectangular walled arena spanning ``[0, size_x] 
 [0, size_y]`` metres (origin at the south-west inner corner, x east, y north), with a
 floor, four walls (``wall_south``, ``wall_north``, ``wall_west``, ``wall_east``),
 lights and two cameras (``overview``: top-down over the whole arena; ``perspective``:
-from the south, looking at the centre). Robots and objects are attached under their
+from the south, looking north 50 degrees down, as close as fits the walls in a square
+or wider frame, :func:`fit_camera`). Robots and objects are attached under their
 own prefix (``tb0/``, ``tb1/``, ``box0/``, ...) with a free joint. ``build()`` compiles
 to a ``mujoco.MjModel`` and wraps it in a :class:`~macmujoco.sim.simulation.Simulation`.
 
@@ -153,11 +154,10 @@ class WorldBuilder:
         height = 1.06 * max((sy / 2 + t) / tan, (sx / 2 + t) / (tan * aspect)) + h
         root.worldbody.add("camera", name="overview", pos=[sx / 2, sy / 2, height],
                            xyaxes=[1, 0, 0, 0, 1, 0], fovy=fovy)
-        span = max(sx, sy)
-        eye = np.array([sx / 2, -0.5 * span, 0.88 * span])
-        target = np.array([sx / 2, 0.44 * sy, 0.0])
-        root.worldbody.add("camera", name="perspective", pos=eye.tolist(),
-                           xyaxes=_look_at_xyaxes(eye, target), fovy=fovy)
+        # the walls' outer corners, at the floor and at the top
+        corners = [(x, y, z) for x in (-t, sx + t) for y in (-t, sy + t) for z in (0.0, h)]
+        eye, xyaxes = fit_camera(corners, PERSPECTIVE_ELEVATION, fovy, aspect=1.0)
+        root.worldbody.add("camera", name="perspective", pos=eye, xyaxes=xyaxes, fovy=fovy)
         return root
 
     # ---------------------------------------------------------------- entities
@@ -244,12 +244,41 @@ def check_pose(pose: Any, what: str) -> tuple[float, float, float]:
 
 _check_pose = check_pose  # older name, kept for importers
 
+#: the ``perspective`` camera looks north, this many degrees below the horizontal
+PERSPECTIVE_ELEVATION = 50.0
 
-def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> list[float]:
-    f = target - eye
-    f = f / np.linalg.norm(f)
-    z = -f
-    x = np.cross([0.0, 0.0, 1.0], z)
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
-    return [*x.tolist(), *y.tolist()]
+
+def fit_camera(points: list[tuple[float, float, float]], elevation: float, fovy: float, *,
+               aspect: float = 1.0, margin: float = 0.03, azimuth: float = 90.0
+               ) -> tuple[list[float], list[float]]:
+    """The closest camera looking towards ``azimuth`` (degrees counter-clockwise from
+    east: 90 = north), ``elevation`` degrees below the horizontal, that sees every point
+    (world x, y, z in m) inside a frame of vertical field of view ``fovy`` (degrees) and
+    ``aspect`` = width / height, leaving ``margin`` of the half-frame free at the edges.
+    Returns ``(pos, xyaxes)`` for an MJCF ``camera``.
+
+    For a fixed orientation each point bounds the eye by two half-planes per image
+    axis (it must lie inside the frustum), so the fit is closed-form: the eye backs
+    off along the view direction until the tighter axis just fits, centred on the
+    points in both axes.
+    """
+    if not 0.0 < elevation < 90.0:
+        raise ValueError(f"elevation={elevation!r} must be in (0, 90) degrees")
+    el, az = math.radians(elevation), math.radians(azimuth)
+    fwd = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), -math.sin(el)])
+    right = np.array([math.sin(az), -math.cos(az), 0.0])
+    up = np.cross(right, fwd)
+    p = np.asarray(points, float)
+    w = p @ fwd
+    back = []
+    centre = []
+    for axis, tan in ((right, math.tan(math.radians(fovy) / 2) * aspect),
+                      (up, math.tan(math.radians(fovy) / 2))):
+        a = tan * (1.0 - margin)
+        u = p @ axis
+        lo, hi = float(np.max(u - a * w)), float(np.min(u + a * w))
+        back.append((hi - lo) / (2 * a))  # the eye's coordinate along fwd where it fits
+        centre.append((lo + hi) / 2)
+    eye = centre[0] * right + centre[1] * up + min(back) * fwd
+    return eye.tolist(), [*right.tolist(), *up.tolist()]
+

@@ -64,9 +64,13 @@ Where physics and the reference differ, and why:
 Randomness: ``reset(seed)`` places each tool up to 1 cm / 0.08 rad off its storage
 spot (uniform); everything else is deterministic physics.
 
-Rendering: ``render()`` returns the ``camera`` view with the human's progress bar
-(done / current / remaining steps); ``overlay=True`` also draws each agent's
-macro-action and status, the tick and the return.
+Rendering: ``render()`` returns the ``camera`` view (default ``perspective``: the room
+from the south; ``overview``: top-down; ``station``: the tool table and the two
+TurtleBot table spots) with the human's progress bar (done / current / remaining steps)
+and, with ``inset=True`` (default), the ``station`` view in the bottom-left corner (0.4
+of the frame's width, :data:`INSET_FRACTION`), where the 0.1 m tools are large enough to
+follow: in the room-wide views they are 10-15 px long at 640 x 480. ``overlay=True``
+also draws each agent's macro-action and status, the tick and the return.
 """
 
 from __future__ import annotations
@@ -125,11 +129,13 @@ from macmujoco.domains.warehouse.spec import (
 )
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive
 from macmujoco.envs.mujoco_env import MujocoMacroEnv
-from macmujoco.render.overlay import progress_bar
+from macmujoco.render.overlay import font_size_for, paste_inset, progress_bar
 from macmujoco.sim import DEFAULT_CLOCKS
 from macmujoco.sim.fetch import Fetch
 from macmujoco.status import Outcome, Status
 
+#: width of the ``station`` inset as a fraction of the frame's width (4:3 aspect)
+INSET_FRACTION = 0.4
 #: a robot counts as at a spot within this distance (m) and below this speed (m/s)
 #: (so driving through a spot is not being there); the human and the Fetch's hand-over
 #: need it standing (below STILL_SPEED m/s).
@@ -160,14 +166,19 @@ class WarehouseEnv(MujocoMacroEnv):
         render_mode: None or ``"rgb_array"``.
         physics_timestep, control_period, decision_tick: the clocks (s).
         render_size: (width, height) of rendered frames (px).
-        camera: ``"overview"`` (top-down) or ``"perspective"``.
+        camera: ``"perspective"`` (default: the room from the south, 58 degrees down,
+            :data:`~macmujoco.domains.warehouse.scene.PERSPECTIVE_ELEVATION`) or
+            ``"overview"`` (top-down).
         overlay: draw agent labels, tick and return (the progress bar is always drawn).
+        inset: draw the ``station`` camera's view in the bottom-left corner (not when
+            ``camera="station"``).
         frame_callback, frame_every: see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`.
         search_scan: seconds the Fetch scans with its head before picking a tool.
         arm_speed: fraction of the arm's joint velocity/acceleration limits (0, 1].
     """
 
     env_id = "WarehouseToolDelivery-v0"
+    cameras = ("perspective", "overview", "station")
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4,
                 "name": "warehouse_tool_delivery_mujoco_v0"}
 
@@ -176,8 +187,8 @@ class WarehouseEnv(MujocoMacroEnv):
                  physics_timestep: float = DEFAULT_CLOCKS["physics_timestep"],
                  control_period: float = DEFAULT_CLOCKS["control_period"],
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
-                 render_size: tuple[int, int] = (640, 480), camera: str = "overview",
-                 overlay: bool = False, search_scan: float = 2.5,
+                 render_size: tuple[int, int] = (640, 480), camera: str = "perspective",
+                 overlay: bool = False, inset: bool = True, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
@@ -192,6 +203,10 @@ class WarehouseEnv(MujocoMacroEnv):
         for name, v, hi in (("search_scan", search_scan, 10.0), ("arm_speed", arm_speed, 1.0)):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < v <= hi:
                 raise ValueError(f"{name}={v!r} must be a number in (0, {hi:g}]")
+        if not isinstance(inset, (bool, np.bool_)):
+            raise ValueError(f"inset={inset!r} must be True or False")
+        self.inset = bool(inset) and camera != "station"
+        self._inset_renderer: Any = None
         self.turtlebot_speed = float(turtlebot_speed)
         self.search_scan = float(search_scan)
         self.arm_speed = float(arm_speed)
@@ -524,9 +539,28 @@ class WarehouseEnv(MujocoMacroEnv):
 
     # ---------------------------------------------------------------- render
     def _decorate(self, frame: np.ndarray) -> np.ndarray:
-        """The human's progress bar, on every frame."""
+        """The ``station`` inset (with ``inset=True``) and the human's progress bar, on
+        every frame."""
+        if self.inset:
+            H, W = frame.shape[:2]
+            w = max(8, int(round(INSET_FRACTION * W)))
+            h = max(6, (3 * w) // 4)
+            if self._inset_renderer is None:
+                from macmujoco.render.renderer import OffscreenRenderer  # only when rendering
+
+                self._inset_renderer = OffscreenRenderer(self.sim.model, w, h,
+                                                         camera="station")
+            # bottom left, above the overlay's tick line
+            y = H - h - 2 * font_size_for(H)
+            paste_inset(frame, self._inset_renderer.render(self.sim.data), 1, y)
         done, frac = self.human.progress()
         progress_bar(frame, done, frac, HUMAN_STEPS,
                      label=f"human step {self.human.step + 1}/{HUMAN_STEPS}, "
                            f"tools {self.human.received}/{N_TOOLS}")
         return frame
+
+    def close(self) -> None:
+        if getattr(self, "_inset_renderer", None) is not None:
+            self._inset_renderer.close()
+            self._inset_renderer = None
+        super().close()

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from dm_control import mjcf
 
 from macmujoco.domains.warehouse.tool_table import TABLE_HEIGHT, TOOLS, table_model
-from macmujoco.sim.compose import WorldBuilder, load_model
+from macmujoco.sim.compose import WorldBuilder, fit_camera, load_model
 from macmujoco.sim.fetch import Fetch
 from macmujoco.sim.robots import TurtleBot
 
@@ -176,10 +176,54 @@ def _add_fixed_fetch(builder: WorldBuilder) -> None:
         geom.contype, geom.conaffinity = 0, 0
 
 
+#: the Warehouse's ``perspective`` camera (the videos' default): looking north this many
+#: degrees down, fitted to the room's walls, the human's head and the Fetch's head in a
+#: 4:3 frame. Steeper than the arenas' 50 degrees so the partition hides less of the
+#: floor; from straight above (``overview``) the 0.12 m tools are ~11 px long at
+#: 640 x 480 and a standing figure near the frame's edge reads as lying down.
+PERSPECTIVE_ELEVATION = 58.0
+#: the tallest points the perspective camera must see (m): the human's head and the
+#: Fetch's head at full torso lift
+TALL_POINTS = ((HUMAN_XY[0], HUMAN_XY[1], 1.8), (FETCH_POSE[0], FETCH_POSE[1], 1.5))
+
+
+#: the ``station`` camera (the videos' inset): looking south, 60 degrees down, at the
+#: tool table's north end (the storage and waiting spots) and the two TurtleBot table
+#: spots, from the floor to the gripper's working height (m).
+STATION_VIEW = dict(azimuth=270.0, elevation=60.0, fovy=45.0, z=(0.2, 0.8))
+
+
+def _add_station_camera(builder: WorldBuilder) -> None:
+    """Add the fixed ``station`` camera (see :data:`STATION_VIEW`)."""
+    lay = layout()
+    xy = [p[:2] for p in (*lay.storage, *lay.waiting)]
+    xy += [(x + dx, y + dy) for x, y in TABLE_SPOTS for dx in (-0.12, 0.12)
+           for dy in (-0.12, 0.12)]
+    v = STATION_VIEW
+    points = [(x, y, z) for x, y in xy for z in v["z"]]
+    pos, xyaxes = fit_camera(points, v["elevation"], v["fovy"], aspect=4.0 / 3.0,
+                             margin=0.08, azimuth=v["azimuth"])
+    builder.root.worldbody.add("camera", name="station", pos=pos, xyaxes=xyaxes,
+                               fovy=v["fovy"])
+
+
+def _aim_perspective(builder: WorldBuilder) -> None:
+    """Re-aim the arena's ``perspective`` camera at the whole room (see
+    :data:`PERSPECTIVE_ELEVATION`)."""
+    sx, sy = ROOM
+    t, h = builder.wall_thickness, builder.wall_height
+    points = [(x, y, z) for x in (-t, sx + t) for y in (-t, sy + t) for z in (0.0, h)]
+    cam = builder.root.find("camera", "perspective")
+    cam.pos, cam.xyaxes = fit_camera([*points, *TALL_POINTS], PERSPECTIVE_ELEVATION,
+                                     float(cam.fovy), aspect=4.0 / 3.0)
+
+
 def build_scene() -> WorldBuilder:
     """Compose the room, the station, the TurtleBots, the workbench and the human."""
     builder = WorldBuilder(size=ROOM, name="warehouse", wall_height=0.4)
     root = builder.root
+    _aim_perspective(builder)
+    _add_station_camera(builder)
     # friction grasps need elliptic cones with a raised impedance ratio (see tool_table)
     root.option.cone = "elliptic"
     root.option.impratio = IMPRATIO
