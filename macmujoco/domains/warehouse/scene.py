@@ -190,19 +190,19 @@ TALL_POINTS = ((HUMAN_XY[0], HUMAN_XY[1], 1.8), (FETCH_POSE[0], FETCH_POSE[1], 1
 #: the ``station`` camera (the videos' inset): looking south, 60 degrees down, at the
 #: tool table's north end (the storage and waiting spots) and the two TurtleBot table
 #: spots, from the floor to the gripper's working height (m).
-STATION_VIEW = dict(azimuth=270.0, elevation=60.0, fovy=45.0, z=(0.2, 0.8))
+STATION_VIEW = dict(azimuth=270.0, elevation=60.0, fovy=45.0, z=(0.0, 0.8))
 
 
 def _add_station_camera(builder: WorldBuilder) -> None:
     """Add the fixed ``station`` camera (see :data:`STATION_VIEW`)."""
     lay = layout()
     xy = [p[:2] for p in (*lay.storage, *lay.waiting)]
-    xy += [(x + dx, y + dy) for x, y in TABLE_SPOTS for dx in (-0.12, 0.12)
-           for dy in (-0.12, 0.12)]
+    r = 0.2  # a TurtleBot's radius and a little: whole robots at the table spots
+    xy += [(x + dx, y + dy) for x, y in TABLE_SPOTS for dx in (-r, r) for dy in (-r, r)]
     v = STATION_VIEW
     points = [(x, y, z) for x, y in xy for z in v["z"]]
     pos, xyaxes = fit_camera(points, v["elevation"], v["fovy"], aspect=4.0 / 3.0,
-                             margin=0.08, azimuth=v["azimuth"])
+                             margin=0.03, azimuth=v["azimuth"])
     builder.root.worldbody.add("camera", name="station", pos=pos, xyaxes=xyaxes,
                                fovy=v["fovy"])
 
