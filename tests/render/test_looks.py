@@ -173,18 +173,18 @@ def test_warehouse_default_views_show_the_tools_and_the_human(warehouse):
     # the human stands: head well above the feet in the image
     tall, _ = _projected_px(m, d, "perspective", (hx, hy, 0.0), (hx, hy, 1.78), h)
     assert tall > 60
-    # in the station inset every tool is at least 18 px long (from the straight-down
-    # overview it is ~11 px at 640 x 480)
+    # in the station inset every 0.12 m tool is at least 20 px long (from the
+    # straight-down overview it is ~11 px at 640 x 480)
     inset_h = (3 * int(round(INSET_FRACTION * w))) // 4
     lay = wscene.layout()
     for k, (x, y, z) in enumerate(lay.storage):
         c, s = math.cos(lay.tool_yaw), math.sin(lay.tool_yaw)
-        a, b = (x - 0.05 * c, y - 0.05 * s, z), (x + 0.05 * c, y + 0.05 * s, z)
+        a, b = (x - 0.06 * c, y - 0.06 * s, z), (x + 0.06 * c, y + 0.06 * s, z)
         length, (u, v) = _projected_px(m, d, "station", a, b, inset_h)
-        assert length >= 18.0 * 0.1 / 0.12, (k, length)  # 0.1 m of the tool
+        assert length >= 20.0, (k, length)
         assert abs(u) <= 4 / 3 and abs(v) <= 1.0
         overview, _ = _projected_px(m, d, "overview", a, b, h)
-        assert length > 1.5 * overview
+        assert length > 1.8 * overview, (length, overview)
 
 
 def test_warehouse_frame_has_the_station_inset():

@@ -187,16 +187,20 @@ PERSPECTIVE_ELEVATION = 58.0
 TALL_POINTS = ((HUMAN_XY[0], HUMAN_XY[1], 1.8), (FETCH_POSE[0], FETCH_POSE[1], 1.5))
 
 
-#: the ``station`` camera (the videos' inset): looking south, 60 degrees down, at the
-#: tool table's north end (the storage and waiting spots) and the two TurtleBot table
-#: spots, from the floor to the gripper's working height (m).
-STATION_VIEW = dict(azimuth=270.0, elevation=60.0, fovy=45.0, z=(0.0, 0.8))
+#: the ``station`` camera (the videos' inset): looking south, 70 degrees down, at the
+#: tool table's north end (the storage and waiting spots) and the two TurtleBots at
+#: their table spots, from the floor to just above the table (m): a 0.12 m tool is
+#: ~21 px long in the 256 x 192 inset of a 640 x 480 frame (~10 px from ``overview``,
+#: ~7 px from ``perspective``, which sees it end-on).
+STATION_VIEW = dict(azimuth=270.0, elevation=70.0, fovy=45.0, z=(0.0, 0.6))
 
 
 def _add_station_camera(builder: WorldBuilder) -> None:
     """Add the fixed ``station`` camera (see :data:`STATION_VIEW`)."""
     lay = layout()
-    xy = [p[:2] for p in (*lay.storage, *lay.waiting)]
+    t = 0.07  # half a tool's length and a little: whole tools on their spots
+    xy = [(p[0] + dx, p[1] + dy) for p in (*lay.storage, *lay.waiting)
+          for dx in (-t, t) for dy in (-t, t)]
     r = 0.2  # a TurtleBot's radius and a little: whole robots at the table spots
     xy += [(x + dx, y + dy) for x, y in TABLE_SPOTS for dx in (-r, r) for dy in (-r, r)]
     v = STATION_VIEW
