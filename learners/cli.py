@@ -1,9 +1,10 @@
 """The command-line surface of the learners: the parsers of ``macmujoco train``, ``eval``,
-``plot`` and ``sweep`` and how their arguments resolve to a :class:`~learners.config.Config`.
+``plot``, ``sweep`` and ``report`` and how their arguments resolve to a
+:class:`~learners.config.Config`.
 
 Parsers are built without importing torch (``macmujoco --help`` stays fast). The
 subcommands that run them (and join the learners with :mod:`eval`) are
-``macmujoco/cli/{train,eval,plot,sweep}.py``.
+``macmujoco/cli/{train,eval,plot,sweep,report}.py``.
 
 Config resolution for ``train``/``sweep`` (later steps win):
 
@@ -43,7 +44,7 @@ COMMON = ("env", "grid_size", "algo", "backend", "episodes", "seed")
 
 
 # ------------------------------------------------------------------ parsers
-def _add_config_args(p: argparse.ArgumentParser) -> None:
+def _add_config_args(p: argparse.ArgumentParser, *, seed: bool = True) -> None:
     g = p.add_argument_group("configuration")
     g.add_argument("--config", metavar="YAML|PRESET",
                    help=f"base config: a YAML file or a preset ({', '.join(preset_names())})")
@@ -52,7 +53,10 @@ def _add_config_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--algo", dest="cfg_algo", choices=ALGOS, help="learning algorithm")
     g.add_argument("--backend", dest="cfg_backend", choices=BACKENDS, help="env backend")
     g.add_argument("--episodes", dest="cfg_episodes", metavar="N", help="training episodes")
-    g.add_argument("--seed", dest="cfg_seed", metavar="S", help="run seed (any integer >= 0)")
+    if seed:
+        g.add_argument("--seed", dest="cfg_seed", metavar="S", help="run seed (any integer >= 0)")
+    else:  # taken (so that argparse does not read it as --seeds) and refused, not listed
+        g.add_argument("--seed", dest="cfg_seed", help=argparse.SUPPRESS)
     g.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any config field (repeatable), e.g. --set lr=5e-4")
     g.add_argument("--env-option", dest="env_options", action="append", default=[],
@@ -118,21 +122,69 @@ def add_plot_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
-    p = sub.add_parser("sweep", help="train several seeds in a process pool, then plot",
-                       description="Each seed trains into OUT/seed_<S> in its own spawned "
-                                   "process with one torch thread; existing seed runs are "
-                                   "resumed. Ends with OUT/curves.png.")
-    p.add_argument("--seeds", default="0-7", help="e.g. 0-7 or 0,3,5 (default 0-7)")
-    p.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
-    _add_config_args(p)
+    p = sub.add_parser(
+        "sweep", help="train several seeds (x a grid of settings) in processes or on Ray",
+        description="Each seed (and grid point) trains into OUT/seed_<S> (OUT/<point>/"
+                    "seed_<S> with --grid) in a spawned process (--launcher process) or a "
+                    "Ray task (--launcher ray, local or --address of a cluster; lost "
+                    "workers' runs are retried from their checkpoints). Running the same "
+                    "sweep again skips finished runs and resumes partial ones. Ends with "
+                    "OUT/curves.png.")
+    p.add_argument("--seeds", default="0-7",
+                   help="seeds: a range 0-39, a list 0,3,5 or one seed 7 (default 0-7)")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
+                   help="also sweep a config field over these values (repeatable: the "
+                        "product), e.g. --grid lr=1e-3,6e-4 --grid gamma=0.95,0.98")
+    p.add_argument("--launcher", choices=("process", "ray"), default="process",
+                   help="process pool on this machine (default) or Ray tasks")
+    p.add_argument("--workers", type=int, default=2,
+                   help="parallel runs on this machine (default 2; with --address the "
+                        "cluster's CPUs decide)")
+    p.add_argument("--address", metavar="ADDR",
+                   help="Ray: join this running cluster (e.g. auto or HOST:6379) instead of "
+                        "starting a local instance; OUT must be on a filesystem all nodes see")
+    p.add_argument("--cpus-per-run", type=float, default=1.0, metavar="N",
+                   help="Ray: CPUs each run declares (default 1)")
+    p.add_argument("--max-retries", type=int, default=3, metavar="N",
+                   help="Ray: retries of a run whose worker or node is lost (default 3)")
+    p.add_argument("--keep-checkpoints", type=int, default=2, metavar="N",
+                   help="newest checkpoints kept per run (default 2; 0 keeps all, for the "
+                        "best-checkpoint metric of macmujoco report)")
+    _add_config_args(p, seed=False)
     p.add_argument("--out", metavar="DIR", help="sweep directory (default: runs/<name>_sweep)")
-    p.add_argument("--video", action="store_true", help="also render final.mp4 per seed")
+    p.add_argument("--video", action="store_true", help="also render final.mp4 per run")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def add_report_parser(sub: Any) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "report", help="statistics over seeds: IQM, bootstrap CIs, profiles, P(improvement)",
+        description="Group runs by (env, backend, grid size, algorithm and any other "
+                    "differing setting) and write OUT/report.json, OUT/report.md and PNGs: "
+                    "final performance (IQM and mean over seeds of the last N greedy "
+                    "evaluations, 95%% stratified bootstrap CIs), the best checkpoint "
+                    "re-evaluated, sample-efficiency curves, performance profiles and the "
+                    "probability of improvement between algorithms.")
+    p.add_argument("runs", nargs="+", help="run directories, globs or sweep directories")
+    p.add_argument("--out", required=True, metavar="DIR", help="report directory")
+    p.add_argument("--last", type=int, default=10, metavar="N",
+                   help="final performance: mean of each run's last N evaluations (default 10)")
+    p.add_argument("--reps", type=int, default=2000, metavar="N",
+                   help="bootstrap resamples (default 2000)")
+    p.add_argument("--no-absolute", action="store_true",
+                   help="skip re-evaluating the best checkpoint (no torch needed)")
+    p.add_argument("--absolute-factor", type=int, default=10, metavar="K",
+                   help="best checkpoint re-evaluated on K x the run's eval_episodes "
+                        "(default 10)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
     return p
 
 
 # --------------------------------------------------------- config handling
 def parse_seeds(text: str) -> list[int]:
-    """``"0-7"`` -> [0..7], ``"0,3,5"`` -> [0, 3, 5], ``"2"`` -> [2]."""
+    """``"0-7"`` -> [0..7], ``"0,3,5"`` -> [0, 3, 5], ``"2"`` -> [2] (parts combine:
+    ``"0-3,9"``)."""
     seeds: list[int] = []
     try:
         for part in text.split(","):
@@ -146,7 +198,7 @@ def parse_seeds(text: str) -> list[int]:
             elif part:
                 seeds.append(int(part))
     except ValueError:
-        raise ValueError(f"--seeds {text!r} must look like 0-7 or 0,3,5 "
+        raise ValueError(f"--seeds {text!r} must look like 0-39, 0,3,5 or 7 "
                          "(non-negative integers)") from None
     if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds {text!r} must list distinct non-negative integers")

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Idempotent set-up on a fresh machine: a virtual environment in .venv with the CPU
-# build of torch and macmujoco (editable, with test extras). Safe to run repeatedly.
+# build of torch and macmujoco (editable, with the test extras, which include Ray for
+# `macmujoco sweep --launcher ray` and its tests). Safe to run repeatedly.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
