@@ -177,7 +177,10 @@ def add_report_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--absolute-factor", type=int, default=10, metavar="K",
                    help="best checkpoint re-evaluated on K x the run's eval_episodes "
                         "(default 10)")
+    p.add_argument("--smooth", type=int, default=10, metavar="N",
+                   help="curves: each run smoothed over N evaluations first (default 10)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--note", metavar="TEXT", help="a paragraph for report.md (e.g. the budget)")
     return p
 
 

@@ -194,7 +194,14 @@ def test_resume_through_the_cli(tmp_path):
     (["train", "--resume", "/nonexistent/run"], "no checkpoint"),
     (["eval", "/nonexistent/run"], "no checkpoint"),
     (["sweep", "--seeds", "5-2"], "--seeds"),
-    (["sweep", "--seeds", "0-1", "--seed", "3"], "--seeds"),
+    (["sweep", "--seeds", "0-1", "--seed", "3"], "not --seed"),
+    (["sweep", "--seeds", "0-1", "--set", "seed=3"], "not --seed"),
+    (["sweep", "--seeds", "0,x"], "0-39, 0,3,5 or 7"),
+    (["sweep", "--grid", "seed=1,2"], "--seeds"),
+    (["sweep", "--grid", "lrr=1,2"], "lrr"),
+    (["sweep", "--grid", "lr=1e-3,1e-3"], "distinct"),
+    (["sweep", "--address", "auto"], "--launcher ray"),
+    (["sweep", "--launcher", "ray", "--cpus-per-run", "0"], "--cpus-per-run"),
     (["plot", "/nonexistent/run", "--out", "x.png"], "no run directories"),
 ])
 def test_bad_input_gives_an_error_naming_it(argv, needle, capsys):
@@ -235,6 +242,7 @@ def test_config_resolution():
                                      "lr=2e-4", "--env-option", "turtlebot_speed=0.8"])
     assert cfg.lr == 2e-4 and cfg.env_options == {"turtlebot_speed": 0.8}
     assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("0,5") == [0, 5]
+    assert parse_seeds("7") == [7] and parse_seeds("0-2,9") == [0, 1, 2, 9]
     # no preset for this pair: Cen still gets no hysteresis, Dec the authors' ramp
     cfg, _ = resolve_train_config(["--env", "CaptureTarget-v0", "--algo", "cen-ddrqn"])
     assert cfg.algo == "cen-ddrqn" and cfg.hysteresis_schedule == (1.0, 1.0)

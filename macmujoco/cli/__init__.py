@@ -18,6 +18,7 @@ SUBCOMMANDS: dict[str, str] = {
     "eval": "macmujoco.cli.eval",
     "plot": "macmujoco.cli.plot",
     "sweep": "macmujoco.cli.sweep",
+    "report": "macmujoco.cli.report",
     "controller": "macmujoco.cli.controller",
 }
 
