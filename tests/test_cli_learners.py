@@ -278,3 +278,19 @@ def test_eval_with_a_changed_env_option(tmp_path):
                  "--json", str(report)]) == 0
     d = json.loads(report.read_text())
     assert d["env_options"] == {"turtlebot_speed": 0.8} and d["env"] == "WarehouseToolDelivery-v0"
+
+
+def test_sweep_plan_of_a_grid(tmp_path):
+    from learners.sweep import parse_grid, plan
+
+    grid = parse_grid(["lr=1e-3,6e-4", "mlp_sizes=[64,64],[32]"])
+    assert grid == [("lr", ["1e-3", "6e-4"]), ("mlp_sizes", ["[64,64]", "[32]"])]
+    runs = plan(Config(), [0, 3], tmp_path, grid)
+    assert len(runs) == 8
+    assert runs[0].run_dir == tmp_path / "lr=1e-3,mlp_sizes=_64,64_" / "seed_0"
+    assert runs[-1].run_dir == tmp_path / "lr=6e-4,mlp_sizes=_32_" / "seed_3"
+    assert (runs[-1].cfg.lr, runs[-1].cfg.mlp_sizes, runs[-1].cfg.seed) == (6e-4, (32,), 3)
+    assert runs[-1].label == "lr=6e-4,mlp_sizes=[32] seed 3"
+    assert [r.run_dir for r in plan(Config(), [1], tmp_path)] == [tmp_path / "seed_1"]
+    with pytest.raises(ValueError, match="lr"):
+        plan(Config(), [0], tmp_path, parse_grid(["lr=abc,1e-3"]))
