@@ -252,11 +252,21 @@ def absolute_metric(run: RunStats, factor: int) -> dict[str, Any] | None:
     path, ep, logged, cands = found
     episodes = factor * int(run.curve.config.get("eval_episodes", 1))
     rep = evaluate_run(run.run_dir, episodes=episodes, checkpoint=path)
-    return {"checkpoint": str(path), "episode": ep, "logged_eval": logged,
+    return {"checkpoint": _shown(path), "episode": ep, "logged_eval": logged,
             "candidates": cands, "episodes": episodes, "value": rep.mean_discounted}
 
 
 # ----------------------------------------------------------------- figures
+def _shown(path: str | Path) -> str:
+    """``path`` relative to the working directory where it is below it (report files
+    committed with a repository then hold no machine's absolute paths)."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower()
 
@@ -379,7 +389,7 @@ def report(patterns: Sequence[str | Path], out: str | Path, *, last: int = 10,
             "final": _estimate(finals, reps, seed + 100 * k),
             "final_normalised": (_estimate(finals / g.scale(), reps, seed + 100 * k)
                                  if g.optimal else None),
-            "runs": [{"run_dir": str(r.run_dir), "seed": r.seed, "final": r.final,
+            "runs": [{"run_dir": _shown(r.run_dir), "seed": r.seed, "final": r.final,
                       "final_evals": r.n_final, "last_episode": r.last_episode,
                       "absolute": r.absolute} for r in g.runs],
         }
