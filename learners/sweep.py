@@ -310,7 +310,11 @@ def _ray_runs(jobs: list[tuple], summaries: dict[int, dict[str, Any]], failed: A
             ray.init(num_cpus=int(max(1, round(workers * cpus_per_run))),
                      include_dashboard=False, **quiet)
         else:
-            ray.init(address=address, **quiet)
+            try:
+                ray.init(address=address, **quiet)
+            except (ConnectionError, RuntimeError) as exc:
+                raise ValueError(f"cannot join the Ray cluster at address {address!r} "
+                                 f"(is one running? `ray start --head`): {exc}") from None
     try:
         task = ray.remote(num_cpus=cpus_per_run, max_retries=max_retries,
                           retry_exceptions=[OSError])(train_seed)
