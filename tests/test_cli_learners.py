@@ -194,7 +194,14 @@ def test_resume_through_the_cli(tmp_path):
     (["eval", "/nonexistent/run"], "run directory '/nonexistent/run' does not exist"),
     (["eval", str(REPO / "tests")], "no checkpoint in"),
     (["sweep", "--seeds", "5-2"], "--seeds"),
-    (["sweep", "--seeds", "0-1", "--seed", "3"], "--seeds"),
+    (["sweep", "--seeds", "0-1", "--seed", "3"], "not --seed"),
+    (["sweep", "--seeds", "0-1", "--set", "seed=3"], "not --seed"),
+    (["sweep", "--seeds", "0,x"], "0-39, 0,3,5 or 7"),
+    (["sweep", "--grid", "seed=1,2"], "--seeds"),
+    (["sweep", "--grid", "lrr=1,2"], "lrr"),
+    (["sweep", "--grid", "lr=1e-3,1e-3"], "distinct"),
+    (["sweep", "--address", "auto"], "--launcher ray"),
+    (["sweep", "--launcher", "ray", "--cpus-per-run", "0"], "--cpus-per-run"),
     (["plot", "/nonexistent/run", "--out", "x.png"], "no run directories"),
 ])
 def test_bad_input_gives_an_error_naming_it(argv, needle, capsys):
@@ -274,6 +281,7 @@ def test_config_resolution():
                                      "lr=2e-4", "--env-option", "turtlebot_speed=0.8"])
     assert cfg.lr == 2e-4 and cfg.env_options == {"turtlebot_speed": 0.8}
     assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("0,5") == [0, 5]
+    assert parse_seeds("7") == [7] and parse_seeds("0-2,9") == [0, 1, 2, 9]
     # no preset for this pair: Cen still gets no hysteresis, Dec the authors' ramp
     cfg, _ = resolve_train_config(["--env", "CaptureTarget-v0", "--algo", "cen-ddrqn"])
     assert cfg.algo == "cen-ddrqn" and cfg.hysteresis_schedule == (1.0, 1.0)
@@ -318,3 +326,19 @@ def test_eval_under_domain_randomisation(trained, tmp_path):
                  "--env-option", "randomize=default,mass:0.9-1.1", "--json", str(report)]) == 0
     d = json.loads(report.read_text())
     assert d["env_options"]["randomize"] == "default,mass:0.9-1.1" and len(d["ticks"]) == 1
+
+
+def test_sweep_plan_of_a_grid(tmp_path):
+    from learners.sweep import parse_grid, plan
+
+    grid = parse_grid(["lr=1e-3,6e-4", "mlp_sizes=[64,64],[32]"])
+    assert grid == [("lr", ["1e-3", "6e-4"]), ("mlp_sizes", ["[64,64]", "[32]"])]
+    runs = plan(Config(), [0, 3], tmp_path, grid)
+    assert len(runs) == 8
+    assert runs[0].run_dir == tmp_path / "lr=1e-3,mlp_sizes=_64,64_" / "seed_0"
+    assert runs[-1].run_dir == tmp_path / "lr=6e-4,mlp_sizes=_32_" / "seed_3"
+    assert (runs[-1].cfg.lr, runs[-1].cfg.mlp_sizes, runs[-1].cfg.seed) == (6e-4, (32,), 3)
+    assert runs[-1].label == "lr=6e-4,mlp_sizes=[32] seed 3"
+    assert [r.run_dir for r in plan(Config(), [1], tmp_path)] == [tmp_path / "seed_1"]
+    with pytest.raises(ValueError, match="lr"):
+        plan(Config(), [0], tmp_path, parse_grid(["lr=abc,1e-3"]))
