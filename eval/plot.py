@@ -30,8 +30,8 @@ from eval.optimal import optimal_for_config, write_optimal
 from learners.config import PRIMITIVE_ALGOS
 
 #: config fields that do not define a curve (runs differing only here are pooled).
-POOLED_FIELDS = ("seed", "episodes", "checkpoint_every", "torch_threads", "device",
-                 "eval_episodes", "video_backend")
+POOLED_FIELDS = ("seed", "episodes", "checkpoint_every", "checkpoint_minutes",
+                 "torch_threads", "device", "eval_episodes", "video_backend")
 
 ALGO_LABELS = {
     "dec-hddrqn": "Dec-HDDRQN (MA)",

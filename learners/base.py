@@ -63,6 +63,20 @@ ADAM_KW: dict[str, bool] = (
     else {"foreach": True})
 
 
+def resolve_device(name: str) -> torch.device:
+    """The torch device of config ``device``: ``"cpu"``, ``"cuda"`` (ValueError where
+    torch sees no GPU) or ``"auto"`` (cuda where available, else cpu)."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device='cuda' was asked but torch.cuda.is_available() is False "
+                         f"(torch {torch.__version__}); use device 'cpu' or 'auto'")
+    if name not in ("cpu", "cuda"):
+        raise ValueError(f"device={name!r} is not allowed; choose one of "
+                         "['cpu', 'cuda', 'auto']")
+    return torch.device(name)
+
+
 @dataclass(frozen=True)
 class EnvSpec:
     """The shapes a learner needs from an environment (agents in ``possible_agents`` order).
@@ -111,7 +125,7 @@ class Learner(abc.ABC):
         self.gamma = float(cfg.gamma)
         self.batch_size, self.trace_len = int(cfg.batch_size), int(cfg.trace_len)
         self.grad_clip = float(cfg.grad_clip)
-        self.device = torch.device(cfg.device)
+        self.device = resolve_device(str(cfg.device))
         self.trace_state = str(getattr(cfg, "trace_state", "stored"))
         self.burn_in = int(getattr(cfg, "burn_in", 0))
         self.hysteresis_form = str(getattr(cfg, "hysteresis_form", "scaled_td"))
@@ -167,7 +181,7 @@ class Learner(abc.ABC):
     # -------------------------------------------------------------- recording
     def record(self, obs: dict[str, np.ndarray], actions: dict[str, int], reward: Any,
                next_obs: dict[str, np.ndarray], terminated: Any, truncated: Any,
-               next_infos: dict[str, dict]) -> None:
+               next_infos: dict[str, dict], hidden: np.ndarray | None = None) -> None:
         """Store one tick of joint experience (``reward``/``terminated``/``truncated`` may be
         the env's per-agent dicts or plain values). ``truncated`` needs no storage: an
         episode not terminated is bootstrapped at its end, unless the config's
@@ -188,7 +202,8 @@ class Learner(abc.ABC):
                                       for a, n in zip(agents, self.spec.n_actions)]),
             terminated=bool(_first(terminated))
             or (not self.cfg.bootstrap_truncation and bool(_first(truncated))),
-            hidden=self._acting_state() if self.stores_state else None)
+            hidden=(self._acting_state() if hidden is None else hidden)
+            if self.stores_state else None)
 
     def end_episode(self) -> None:
         """Close the current episode in the replay (call once after its last ``record``)."""
@@ -268,6 +283,22 @@ class Learner(abc.ABC):
         except RuntimeError as exc:  # torch: missing keys / size mismatch
             raise ValueError(f"the saved {self.algo} networks do not fit this learner's "
                              f"(network sizes or env dimensions differ): {exc}") from None
+
+    def acting_weights(self) -> dict[str, np.ndarray]:
+        """The online network's parameters as CPU NumPy arrays: all that acting needs
+        (what a collector worker loads with :meth:`load_acting_weights`)."""
+        return {k: v.detach().cpu().numpy().copy()
+                for k, v in self._online_net().state_dict().items()}
+
+    def load_acting_weights(self, w: dict[str, np.ndarray]) -> None:
+        """Load :meth:`acting_weights` (of a learner of the same shapes) into the online
+        network (the target, optimiser, replay and RNG are left alone)."""
+        self._online_net().load_state_dict(
+            {k: torch.from_numpy(np.asarray(v)) for k, v in w.items()})
+
+    @abc.abstractmethod
+    def _online_net(self) -> torch.nn.Module:
+        """The network that acts (implemented by each algorithm)."""
 
     def _check_algo(self, d: dict) -> None:
         if d.get("algo") != self.algo:

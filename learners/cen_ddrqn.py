@@ -212,6 +212,9 @@ class CenDDRQN(Learner):
         self.target_net.load_state_dict(self.net.state_dict())
 
     # ------------------------------------------------------------ checkpoints
+    def _online_net(self) -> torch.nn.Module:
+        return self.net
+
     def _nets_state(self) -> dict:
         return {"net": self.net.state_dict(), "target": self.target_net.state_dict(),
                 "optimiser": self.optimiser.state_dict(), "hidden": save_hidden(self.hidden)}

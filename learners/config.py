@@ -33,7 +33,8 @@ HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: authors' 0.2 -> 0.4 for the decentralised learners, none (1.0) for Cen-DDRQN.
 DEFAULT_HYSTERESIS = {"dec-hddrqn": (0.2, 0.4), "dec-hdrqn": (0.2, 0.4),
                       "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0)}
-DEVICES = ("cpu", "cuda")
+#: the learner's torch device; "auto" = cuda where torch sees a GPU, else cpu.
+DEVICES = ("cpu", "cuda", "auto")
 
 #: algorithms whose agents act with primitive actions (every tick is a decision point).
 PRIMITIVE_ALGOS = ("dec-hdrqn",)
@@ -123,8 +124,18 @@ class Config:
     eval_episodes: int = 1
     #: training episodes between checkpoints (0 = only at the end).
     checkpoint_every: int = 500
+    #: wall-clock minutes between checkpoints, besides ``checkpoint_every`` (whichever
+    #: comes first; 0 = off). The first one comes after at most one minute, so that even
+    #: a run killed early can be resumed.
+    checkpoint_minutes: float = 10.0
     torch_threads: int = 1
+    #: the learner's torch device (networks, batches, updates): "cpu", "cuda" or "auto"
+    #: (cuda where available). Acting in collector workers is always on the CPU.
     device: str = "cpu"
+    #: experience collectors: 1 = the in-process loop; K > 1 = K worker processes, each
+    #: with its own env, acting with the learner's weights of the round's start (see
+    #: :mod:`learners.collector`; reproducible for a given seed and K).
+    num_envs: int = 1
     #: backend of the final greedy video (``final.mp4``); None = the training backend.
     video_backend: str | None = None
     #: start from the network weights (online and target; not the optimiser, replay or
@@ -155,7 +166,7 @@ class Config:
             raise ValueError("env='' must name an environment, e.g. 'BoxPushing-v0'")
         for name in ("episodes", "batch_size", "replay_capacity", "train_every",
                      "target_update_every", "eval_every", "eval_episodes", "rnn_hidden",
-                     "head_size", "torch_threads"):
+                     "head_size", "torch_threads", "num_envs"):
             _at_least(name, getattr(self, name), 1)
         for name in ("seed", "trace_len", "burn_in", "eps_decay_episodes",
                      "eps_hold_episodes", "checkpoint_every"):
@@ -168,6 +179,9 @@ class Config:
             raise ValueError(f"gamma={self.gamma!r} must be in [0, 1]")
         if not self.lr > 0.0:
             raise ValueError(f"lr={self.lr!r} must be > 0")
+        if not self.checkpoint_minutes >= 0.0:
+            raise ValueError(f"checkpoint_minutes={self.checkpoint_minutes!r} must be >= 0 "
+                             "(0 = off)")
         if self.grad_clip < 0.0:
             raise ValueError(f"grad_clip={self.grad_clip!r} must be >= 0 (0 = off)")
         for name in ("eps_start", "eps_end", "hysteresis_start", "hysteresis_end"):

@@ -178,6 +178,9 @@ class DecHDDRQN(Learner):
         self.targets.load_state_dict(self.nets.state_dict())
 
     # ------------------------------------------------------------ checkpoints
+    def _online_net(self) -> torch.nn.Module:
+        return self.nets
+
     def _nets_state(self) -> dict:
         return {"nets": self.nets.state_dict(), "targets": self.targets.state_dict(),
                 "optimiser": self.optimiser.state_dict(),

@@ -22,6 +22,9 @@ TRAIN_STREAM = 0
 EVAL_STREAM = 1
 CLI_EVAL_STREAM = 2
 VIDEO_STREAM = 3
+#: exploration draws of training episode e when a collector worker runs it
+#: (``derive_seed(seed, COLLECT_STREAM, e)``; the in-process loop uses the learner's stream).
+COLLECT_STREAM = 4
 
 
 def derive_seed(*keys: int) -> int:

@@ -23,9 +23,17 @@ Loop (ticks are decision steps, counted over the whole run):
   env (seeds ``derive_seed(seed, 1, e, k)``) give ``eval_return``, the mean discounted
   return ``sum_t gamma^t r_t`` (the paper's measure). ``train_return`` is the discounted
   return of the training episode itself;
-* after every ``checkpoint_every``-th episode (and at the end) a checkpoint holds the
-  learner's ``state_dict()`` (networks, targets, optimisers, its RNGs, replay), the
-  global RNG states, the counters and all metric rows.
+* after every ``checkpoint_every``-th episode, and when ``checkpoint_minutes`` of wall
+  time have passed since the last one (the first after at most
+  :data:`FIRST_CHECKPOINT_MINUTES`), and at the end, a checkpoint holds the learner's
+  ``state_dict()`` (networks, targets, optimisers, its RNGs, replay), the global RNG
+  states, the counters and all metric rows. Checkpoints do not change the trajectory.
+
+With ``num_envs`` K > 1 the episodes are collected by K worker processes in rounds of K
+episodes acting with the round's start weights (:mod:`learners.collector`); the
+learner then records them in episode order, with the same updates per tick collected,
+evaluations and checkpoints (these at round ends). K = 1 is the in-process loop above.
+The learner runs on ``device`` (``cpu``, ``cuda``, ``auto``); acting in workers on the CPU.
 
 ``train(until=...)`` stops the loop early (the learning benchmark stops at a target
 return); ``train(outputs=...)`` runs callables at the end of a finished run (the
@@ -35,6 +43,8 @@ nothing above it).
 Resuming loads the newest checkpoint, truncates ``metrics.csv`` to it and continues; as
 every episode's env seed depends only on (seed, episode) and all other state is in the
 checkpoint, the resumed run is identical to the uninterrupted one (``wall_time`` aside).
+A run killed before its first checkpoint resumes by starting again from episode 0 with
+its ``config.yaml`` (saying so on stderr).
 """
 
 from __future__ import annotations
@@ -44,6 +54,7 @@ import math
 import os
 import random
 import shutil
+import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -57,9 +68,11 @@ from tqdm import tqdm
 import macmujoco
 from learners import checkpoint as ckpt
 from learners.base import EnvSpec
+from learners.collector import CollectedEpisode, Collector, CollectorError, Job
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import (
+    COLLECT_STREAM,
     EVAL_STREAM,
     TRAIN_STREAM,
     derive_seed,
@@ -71,7 +84,10 @@ from macmujoco.registry import portable_options
 METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_return",
                   "epsilon", "hysteresis", "loss", "updates", "wall_time")
 #: config fields that may differ when resuming (they do not change the trajectory).
-RESUMABLE_CHANGES = ("episodes", "checkpoint_every", "video_backend")
+RESUMABLE_CHANGES = ("episodes", "checkpoint_every", "checkpoint_minutes", "video_backend")
+#: minutes to the first wall-time checkpoint of a ``train()`` call at most (then every
+#: ``checkpoint_minutes``), so that a run killed early still has one to resume from.
+FIRST_CHECKPOINT_MINUTES = 1.0
 #: files of a run directory that a fresh run with ``overwrite`` removes (with the
 #: checkpoints and tb/): its own, and those of the end-of-run outputs ``macmujoco train``
 #: hands it.
@@ -188,18 +204,28 @@ class Trainer:
         learner_factory: ``(cfg, env) -> Learner``; default
             ``make_learner(cfg, EnvSpec.from_env(env))``.
         keep_checkpoints: how many newest checkpoint files to keep.
+        env_factory: ``cfg -> env`` of the training env(s) (default :func:`make_env`; a
+            module-level function: with ``num_envs`` > 1 it is pickled to the workers).
+        clock: the wall clock of the time-based checkpoints (seconds; tests mock it).
     """
 
     def __init__(self, cfg: Config, run_dir: str | Path, *, progress: bool = True,
                  tensorboard: bool = True, overwrite: bool = False,
                  learner_factory: Callable[[Config, Any], Any] | None = None,
-                 keep_checkpoints: int = 2, _resuming: bool = False) -> None:
+                 keep_checkpoints: int = 2,
+                 env_factory: Callable[[Config], Any] | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 _resuming: bool = False) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
         self.progress = progress
         self.tensorboard = tensorboard
         self.keep_checkpoints = keep_checkpoints
         self._factory = learner_factory or default_learner_factory
+        self._env_factory = env_factory or make_env
+        self._clock = clock
+        self._last_save = clock()
+        self._saved_in_call = False
         if not _resuming:
             existing = [p for p in ("metrics.csv", "checkpoints") if (self.run_dir / p).exists()]
             if existing and not overwrite:
@@ -217,7 +243,7 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(cfg.torch_threads)
         seed_everything(cfg.seed)
-        self.env = make_env(cfg)
+        self.env = self._env_factory(cfg)
         self.eval_env = make_env(cfg)
         self.learner = self._factory(cfg, self.env)
         if cfg.init_from is not None and not _resuming:
@@ -242,9 +268,6 @@ class Trainer:
         or change the settings that do not alter the trajectory.
         """
         run_dir = Path(run_dir)
-        path = ckpt.latest_checkpoint(run_dir)
-        state = ckpt.load(path)
-        cfg = Config.from_dict(state["config"])
         changes = dict(changes or {})
         if episodes is not None:
             changes["episodes"] = episodes
@@ -252,6 +275,15 @@ class Trainer:
         if bad:
             raise ValueError(f"a resumed run keeps its config; {bad} cannot change "
                              f"(only {list(RESUMABLE_CHANGES)} can)")
+        if not ckpt.list_checkpoints(run_dir) and (run_dir / "config.yaml").is_file():
+            cfg = Config.from_yaml(run_dir / "config.yaml")
+            print(f"{run_dir} has no checkpoint yet (stopped before its first one): "
+                  "starting it again from episode 0 with its config.yaml", file=sys.stderr)
+            return cls(cfg.replace(**changes) if changes else cfg, run_dir, overwrite=True,
+                       **kwargs)
+        path = ckpt.latest_checkpoint(run_dir)
+        state = ckpt.load(path)
+        cfg = Config.from_dict(state["config"])
         if changes:
             cfg = cfg.replace(**changes)
         self = cls(cfg, run_dir, _resuming=True, **kwargs)
@@ -293,8 +325,33 @@ class Trainer:
 
     def save_checkpoint(self) -> Path:
         """Checkpoint the run at the current episode boundary."""
-        return ckpt.save_checkpoint(self.run_dir, self.episode, self._state(),
+        path = ckpt.save_checkpoint(self.run_dir, self.episode, self._state(),
                                     keep=self.keep_checkpoints)
+        self._last_save, self._saved_in_call = self._clock(), True
+        return path
+
+    def _time_checkpoint_due(self) -> bool:
+        """``checkpoint_minutes`` have passed since the last checkpoint (the first of a
+        ``train()`` call: at most FIRST_CHECKPOINT_MINUTES after its start)."""
+        minutes = self.cfg.checkpoint_minutes
+        if minutes <= 0:
+            return False
+        if not self._saved_in_call:
+            minutes = min(minutes, FIRST_CHECKPOINT_MINUTES)
+        return self._clock() - self._last_save >= 60.0 * minutes
+
+    def _tick(self, hyst: float, losses: list[float]) -> None:
+        """One collected tick: an update every ``train_every`` ticks, a target sync every
+        ``target_update_every``."""
+        cfg, learner = self.cfg, self.learner
+        self.ticks += 1
+        if self.ticks % cfg.train_every == 0:
+            out = learner.train_step(hyst)
+            if out is not None:
+                self.updates += 1
+                losses.append(float(out["loss"]))
+        if self.ticks % cfg.target_update_every == 0:
+            learner.sync_target()
 
     # -------------------------------------------------------------- episodes
     def _train_episode(self, e: int, eps: float, hyst: float) -> tuple[float, int, float | None]:
@@ -307,19 +364,28 @@ class Trainer:
         def train_tick(r: float) -> None:
             ret["sum"] += ret["disc"] * r
             ret["disc"] *= cfg.gamma
-            self.ticks += 1
-            if self.ticks % cfg.train_every == 0:
-                out = learner.train_step(hyst)
-                if out is not None:
-                    self.updates += 1
-                    losses.append(float(out["loss"]))
-            if self.ticks % cfg.target_update_every == 0:
-                learner.sync_target()
+            self._tick(hyst, losses)
 
         result = recorded_episode(learner, self.env, derive_seed(cfg.seed, TRAIN_STREAM, e),
                                   eps, on_tick=train_tick)
         loss = float(np.mean(losses)) if losses else None
         return ret["sum"], result.ticks, loss
+
+    def _consume_episode(self, ep: CollectedEpisode, hyst: float
+                         ) -> tuple[float, int, float | None]:
+        """Record a collected episode into the learner, tick by tick with the updates
+        they owe (as :meth:`_train_episode` does while acting)."""
+        learner, gamma = self.learner, self.cfg.gamma
+        losses: list[float] = []
+        total, disc = 0.0, 1.0
+        for obs, ran, r, next_obs, term, trunc, infos, hidden in ep.ticks:
+            learner.record(obs, ran, r, next_obs, term, trunc, infos, hidden=hidden)
+            total += disc * r
+            disc *= gamma
+            self._tick(hyst, losses)
+        learner.end_episode()
+        loss = float(np.mean(losses)) if losses else None
+        return total, len(ep.ticks), loss
 
     def evaluate(self, e: int) -> float:
         """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e)."""
@@ -353,38 +419,32 @@ class Trainer:
                    desc=f"{cfg.algo} {cfg.env}")
         csv_file = open(self.run_dir / "metrics.csv", "a", newline="")
         out = csv.writer(csv_file)
-        stopped = False
+
+        def log(e: int, eps: float, hyst: float, train_ret: float, n: int,
+                loss: float | None, t0: float) -> None:
+            """Evaluate (when due) and write the metrics row of finished episode e."""
+            eval_ret = None
+            if self.episode % cfg.eval_every == 0:
+                eval_ret = self.evaluate(e)
+                self.last_eval = eval_ret
+            self.wall_time += time.perf_counter() - t0
+            row = [self.episode, self.ticks, n, train_ret, eval_ret, eps, hyst, loss,
+                   self.updates, round(self.wall_time, 3)]
+            self.rows.append(row)
+            out.writerow([_fmt(v) for v in row])
+            csv_file.flush()
+            if writer is not None:
+                self._log_tb(writer, row)
+            bar.update(1)
+            if eval_ret is not None:
+                bar.set_postfix(eval=f"{eval_ret:.2f}", eps=f"{eps:.2f}", refresh=False)
+
+        self._last_save, self._saved_in_call = self._clock(), False
         try:
-            start_episode = self.episode
-            while self.episode < cfg.episodes:
-                if stop_after is not None and self.episode - start_episode >= stop_after:
-                    stopped = True
-                    break
-                t0 = time.perf_counter()
-                e = self.episode
-                eps, hyst = exploration(cfg, e)
-                train_ret, n, loss = self._train_episode(e, eps, hyst)
-                self.episode = e + 1
-                eval_ret = None
-                if self.episode % cfg.eval_every == 0:
-                    eval_ret = self.evaluate(e)
-                    self.last_eval = eval_ret
-                self.wall_time += time.perf_counter() - t0
-                row = [self.episode, self.ticks, n, train_ret, eval_ret, eps, hyst, loss,
-                       self.updates, round(self.wall_time, 3)]
-                self.rows.append(row)
-                out.writerow([_fmt(v) for v in row])
-                csv_file.flush()
-                if writer is not None:
-                    self._log_tb(writer, row)
-                if cfg.checkpoint_every and self.episode % cfg.checkpoint_every == 0:
-                    self.save_checkpoint()
-                bar.update(1)
-                if eval_ret is not None:
-                    bar.set_postfix(eval=f"{eval_ret:.2f}", eps=f"{eps:.2f}", refresh=False)
-                if until is not None and until(self):
-                    stopped = True
-                    break
+            if cfg.num_envs == 1:
+                stopped = self._train_inline(log, stop_after, until)
+            else:
+                stopped = self._train_rounds(log, stop_after, until)
         finally:
             csv_file.close()
             bar.close()
@@ -402,6 +462,74 @@ class Trainer:
             if path is not None:
                 result.outputs[name] = Path(path)
         return result
+
+    def _checkpoint_due(self, every_crossed: bool) -> bool:
+        return (bool(self.cfg.checkpoint_every) and every_crossed) or \
+            self._time_checkpoint_due()
+
+    def _train_inline(self, log: Callable[..., None], stop_after: int | None,
+                      until: Callable[[Trainer], bool] | None) -> bool:
+        """The in-process loop (``num_envs`` 1); True when stopped early."""
+        cfg = self.cfg
+        start_episode = self.episode
+        while self.episode < cfg.episodes:
+            if stop_after is not None and self.episode - start_episode >= stop_after:
+                return True
+            t0 = time.perf_counter()
+            e = self.episode
+            eps, hyst = exploration(cfg, e)
+            train_ret, n, loss = self._train_episode(e, eps, hyst)
+            self.episode = e + 1
+            log(e, eps, hyst, train_ret, n, loss, t0)
+            if self._checkpoint_due(self.episode % max(1, cfg.checkpoint_every) == 0):
+                self.save_checkpoint()
+            if until is not None and until(self):
+                return True
+        return False
+
+    def _train_rounds(self, log: Callable[..., None], stop_after: int | None,
+                      until: Callable[[Trainer], bool] | None) -> bool:
+        """Rounds of ``num_envs`` episodes collected by worker processes (see
+        :mod:`learners.collector`); True when stopped early. A stop (``stop_after``,
+        ``until``) drops the rest of its round, as a kill would. A worker failure
+        raises :class:`CollectorError` after checkpointing the last completed round."""
+        cfg, K = self.cfg, self.cfg.num_envs
+        start_episode = self.episode
+        collector = Collector(cfg, K, self._env_factory)
+        try:
+            while self.episode < cfg.episodes:
+                if stop_after is not None and self.episode - start_episode >= stop_after:
+                    return True
+                t0 = time.perf_counter()
+                first, last = self.episode, min(self.episode + K, cfg.episodes)
+                jobs = [Job(e, derive_seed(cfg.seed, TRAIN_STREAM, e),
+                            derive_seed(cfg.seed, COLLECT_STREAM, e), exploration(cfg, e)[0])
+                        for e in range(first, last)]
+                try:
+                    episodes = collector.collect(self.learner.acting_weights(), jobs)
+                except CollectorError:
+                    done = ckpt.list_checkpoints(self.run_dir)
+                    if self.episode > 0 and (not done or done[-1][0] != self.episode):
+                        self.save_checkpoint()
+                    raise
+                crossed = False
+                for ep in episodes:
+                    e = ep.episode
+                    eps, hyst = exploration(cfg, e)
+                    train_ret, n, loss = self._consume_episode(ep, hyst)
+                    self.episode = e + 1
+                    log(e, eps, hyst, train_ret, n, loss, t0)
+                    t0 = time.perf_counter()
+                    crossed |= bool(cfg.checkpoint_every) and \
+                        self.episode % cfg.checkpoint_every == 0
+                    if (stop_after is not None and self.episode - start_episode >= stop_after) \
+                            or (until is not None and until(self)):
+                        return True
+                if self._checkpoint_due(crossed):
+                    self.save_checkpoint()
+        finally:
+            collector.close()
+        return False
 
     @staticmethod
     def _log_tb(writer: Any, row: list[Any]) -> None:
