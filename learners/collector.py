@@ -40,6 +40,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import sys
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -153,6 +154,18 @@ def run_jobs(vec: Any, actors: list[Any], jobs: Sequence[Job],
                     start(w)
 
 
+def record_collected(learner: Any, ep: CollectedEpisode,
+                     on_tick: Callable[[float], None] | None = None) -> None:
+    """Record a collected episode into ``learner``'s replay tick by tick, each tick
+    followed by ``on_tick(reward)`` (the trainer's updates), then ``end_episode()``: what
+    :func:`learners.rollout.recorded_episode` does while acting in-process."""
+    for obs, ran, r, next_obs, term, trunc, infos, hidden in ep.ticks:
+        learner.record(obs, ran, r, next_obs, term, trunc, infos, hidden=hidden)
+        if on_tick is not None:
+            on_tick(r)
+    learner.end_episode()
+
+
 def actor_config(cfg: Config, horizon: int) -> Config:
     """The config of a worker's acting learner: CPU, one torch thread, a one-episode
     replay (it records nothing)."""
@@ -196,6 +209,11 @@ def _worker_main(cfg_dict: dict[str, Any], worker: int, conn: Connection,
             except (EOFError, OSError):
                 break
     vec.close()
+    # leave without the interpreter's teardown (seconds with torch loaded): nothing of
+    # the worker's needs finalising once its last message is sent
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 # ------------------------------------------------------------------ trainer side

@@ -68,7 +68,13 @@ from tqdm import tqdm
 import macmujoco
 from learners import checkpoint as ckpt
 from learners.base import EnvSpec
-from learners.collector import CollectedEpisode, Collector, CollectorError, Job
+from learners.collector import (
+    CollectedEpisode,
+    Collector,
+    CollectorError,
+    Job,
+    record_collected,
+)
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import (
@@ -375,17 +381,18 @@ class Trainer:
                          ) -> tuple[float, int, float | None]:
         """Record a collected episode into the learner, tick by tick with the updates
         they owe (as :meth:`_train_episode` does while acting)."""
-        learner, gamma = self.learner, self.cfg.gamma
+        gamma = self.cfg.gamma
         losses: list[float] = []
-        total, disc = 0.0, 1.0
-        for obs, ran, r, next_obs, term, trunc, infos, hidden in ep.ticks:
-            learner.record(obs, ran, r, next_obs, term, trunc, infos, hidden=hidden)
-            total += disc * r
-            disc *= gamma
+        ret = {"sum": 0.0, "disc": 1.0}
+
+        def tick(r: float) -> None:
+            ret["sum"] += ret["disc"] * r
+            ret["disc"] *= gamma
             self._tick(hyst, losses)
-        learner.end_episode()
+
+        record_collected(self.learner, ep, on_tick=tick)
         loss = float(np.mean(losses)) if losses else None
-        return total, len(ep.ticks), loss
+        return ret["sum"], len(ep.ticks), loss
 
     def evaluate(self, e: int) -> float:
         """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e)."""

@@ -1,0 +1,155 @@
+"""Collection benchmark: training ticks collected per second with K collector processes.
+
+    python -m eval.bench.collection --json docs/results/collection_boxpushing6.json
+    python -m eval.bench.collection --episodes 4 --workers 1,2,4 --json out/c.json
+
+Physics Box Pushing 6x6 (preset ``boxpushing6_mujoco_cen``: backend mujoco, grid 6,
+Cen-DDRQN network shapes), two policies:
+
+* ``random``: epsilon 1, the start of training (the network still runs: its recurrent
+  state is what the replay stores);
+* ``learned``: greedy acting through a Cen-DDRQN network of the preset's shapes (fresh
+  weights: only the cost of acting matters here).
+
+``K = 1`` is the trainer's in-process loop (:func:`learners.rollout.recorded_episode`
+into the learner's replay, no updates); ``K > 1`` the :class:`learners.collector.Collector`
+of ``num_envs = K``: rounds of K episodes acting with the shipped weights, the episodes
+recorded into the learner's replay in the main process
+(:func:`learners.collector.record_collected`) between rounds, as training does (no
+updates). Worker start-up and a warm-up round are not timed. Reported per (policy, K):
+ticks per second (wall), the ratio to K = 1, the resident memory (RSS, MiB) of the main
+process and of each worker, and the load average (``os.getloadavg``) before and after:
+on a shared machine the ratio is only meaningful with the load beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from learners.base import EnvSpec
+from learners.collector import Collector, Job, record_collected
+from learners.config import Config
+from learners.registry import make_learner
+from learners.rollout import COLLECT_STREAM, TRAIN_STREAM, derive_seed, recorded_episode
+from learners.train import make_env
+
+PRESET = "boxpushing6_mujoco_cen"
+POLICIES = {"random": 1.0, "learned": 0.0}
+GOAL_RATIO = 1.7
+
+
+def rss_mib(pid: int | str = "self") -> float:
+    """Resident set size of process ``pid`` in MiB (from /proc; NaN where unreadable)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _jobs(cfg: Config, episodes: range, epsilon: float) -> list[Job]:
+    return [Job(e, derive_seed(cfg.seed, TRAIN_STREAM, e),
+                derive_seed(cfg.seed, COLLECT_STREAM, e), epsilon) for e in episodes]
+
+
+def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[str, Any]:
+    """Collect ``episodes`` training episodes with ``workers`` processes (1 = in-process)
+    after one untimed warm-up round; ticks per second and memory."""
+    env = make_env(cfg)
+    learner = make_learner(cfg, EnvSpec.from_env(env))
+    load_before = os.getloadavg()
+    worker_rss: list[float] = []
+    ticks = 0
+    if workers == 1:
+        recorded_episode(learner, env, derive_seed(cfg.seed, TRAIN_STREAM, 0), epsilon)
+        t0 = time.perf_counter()
+        for e in range(1, episodes + 1):
+            ticks += recorded_episode(learner, env, derive_seed(cfg.seed, TRAIN_STREAM, e),
+                                      epsilon).ticks
+        seconds = time.perf_counter() - t0
+    else:
+        with Collector(cfg.replace(num_envs=workers), workers) as collector:
+            for ep in collector.collect(learner.acting_weights(),
+                                        _jobs(cfg, range(workers), epsilon)):
+                record_collected(learner, ep)
+            t0 = time.perf_counter()
+            e = workers
+            while e < workers + episodes:
+                last = min(e + workers, workers + episodes)
+                for ep in collector.collect(learner.acting_weights(),
+                                            _jobs(cfg, range(e, last), epsilon)):
+                    record_collected(learner, ep)
+                    ticks += len(ep.ticks)
+                e = last
+            seconds = time.perf_counter() - t0
+            worker_rss = [round(rss_mib(pid), 1) for pid in collector.pids]
+    return {"workers": workers, "epsilon": epsilon, "episodes": episodes, "ticks": ticks,
+            "seconds": round(seconds, 3), "ticks_per_s": round(ticks / seconds, 2),
+            "rss_mib_main": round(rss_mib(), 1), "rss_mib_workers": worker_rss,
+            "loadavg_before": [round(v, 2) for v in load_before],
+            "loadavg_after": [round(v, 2) for v in os.getloadavg()]}
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    p = argparse.ArgumentParser(prog="python -m eval.bench.collection", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--episodes", type=int, default=8,
+                   help="timed episodes per measurement (default 8)")
+    p.add_argument("--workers", default="1,2", help="values of K, e.g. 1,2 (default)")
+    p.add_argument("--policies", default="random,learned",
+                   help=f"comma-separated, of {list(POLICIES)}")
+    p.add_argument("--json", metavar="PATH", help="write the report as JSON")
+    args = p.parse_args(argv)
+    if args.episodes < 1:
+        raise SystemExit(f"--episodes {args.episodes} must be >= 1")
+    try:
+        ks = [int(k) for k in args.workers.split(",")]
+    except ValueError:
+        raise SystemExit(f"--workers {args.workers!r} must look like 1,2") from None
+    if not ks or min(ks) < 1:
+        raise SystemExit(f"--workers {args.workers!r} must list integers >= 1")
+    policies = [s.strip() for s in args.policies.split(",")]
+    bad = [s for s in policies if s not in POLICIES]
+    if bad:
+        raise SystemExit(f"--policies: unknown {bad}; choose from {list(POLICIES)}")
+    torch.set_num_threads(1)
+    cfg = Config.from_yaml(PRESET)
+    report: dict[str, Any] = {
+        "benchmark": "collection", "preset": PRESET, "env": cfg.env, "backend": cfg.backend,
+        "grid_size": cfg.grid_size, "horizon": cfg.horizon, "algo": cfg.algo,
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
+                    "python": platform.python_version(), "torch": torch.__version__},
+        "goal_ratio": GOAL_RATIO, "results": [], "ratio": {}}
+    t0 = time.perf_counter()
+    for policy in policies:
+        by_k = {}
+        for k in ks:
+            r = {"policy": policy, **measure(cfg, k, POLICIES[policy], args.episodes)}
+            report["results"].append(r)
+            by_k[k] = r["ticks_per_s"]
+            print(f"{policy:8s} K={k}: {r['ticks_per_s']:8.1f} ticks/s  ({r['ticks']} ticks "
+                  f"in {r['seconds']:.1f} s; RSS main {r['rss_mib_main']} MiB, workers "
+                  f"{r['rss_mib_workers']}; load {r['loadavg_after'][0]})", flush=True)
+        if 1 in by_k:
+            report["ratio"][policy] = {str(k): round(v / by_k[1], 3)
+                                       for k, v in by_k.items() if k != 1}
+    report["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    print("ratio to K=1:", report["ratio"])
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return report
+
+
+if __name__ == "__main__":
+    main()
