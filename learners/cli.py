@@ -81,7 +81,8 @@ def add_train_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="run directory (default: runs/<name>)")
     p.add_argument("--resume", metavar="DIR",
                    help="continue a stopped or killed run from its last checkpoint "
-                        "(only --episodes, --checkpoint-every, --video-backend may change)")
+                        "(only --episodes, --checkpoint-every, --checkpoint-minutes, "
+                        "--video-backend may change)")
     p.add_argument("--overwrite", action="store_true",
                    help="reuse an existing --out directory (its checkpoints are deleted)")
     _add_output_args(p)

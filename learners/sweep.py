@@ -64,7 +64,7 @@ def train_seed(cfg_dict: dict[str, Any], run_dir: str,
     t0 = time.perf_counter()
     if ckpt.list_checkpoints(path):
         trainer = Trainer.resume(path, episodes=cfg.episodes, progress=False)
-        free = ("episodes", "checkpoint_every")
+        free = ("episodes", "checkpoint_every", "checkpoint_minutes")
         have = {k: v for k, v in trainer.cfg.to_dict().items() if k not in free}
         want = {k: v for k, v in cfg.to_dict().items() if k not in free}
         if have != want:

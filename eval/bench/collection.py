@@ -17,9 +17,13 @@ of ``num_envs = K``: rounds of K episodes acting with the shipped weights, the e
 recorded into the learner's replay in the main process
 (:func:`learners.collector.record_collected`) between rounds, as training does (no
 updates). Worker start-up and a warm-up round are not timed. Reported per (policy, K):
-ticks per second (wall), the ratio to K = 1, the resident memory (RSS, MiB) of the main
-process and of each worker, and the load average (``os.getloadavg``) before and after:
-on a shared machine the ratio is only meaningful with the load beside it.
+ticks per second (wall), the ratio to K = 1, the memory (RSS, PSS and USS, MiB: see
+:func:`memory_mib`) of the main process and of each worker, and the load average (``os.getloadavg``) before and after:
+on a shared machine the wall ratio is only meaningful with the load beside it. So also
+the CPU seconds of the main process and of each worker, and from them
+``ticks_per_s_uncontended`` = ticks / (main CPU + the busiest worker's CPU): the wall
+time the synchronous rounds would take with a free core per process (the main process
+records between rounds while the workers wait; it waits while they collect).
 """
 
 from __future__ import annotations
@@ -57,6 +61,29 @@ def rss_mib(pid: int | str = "self") -> float:
     return float("nan")
 
 
+def memory_mib(pid: int | str = "self") -> dict[str, float]:
+    """``rss`` (resident, shared libraries counted whole), ``pss`` (shared pages split
+    among their users) and ``uss`` (private to the process) of ``pid`` in MiB, from
+    /proc (NaN where unreadable)."""
+    out = {"rss": rss_mib(pid), "pss": float("nan"), "uss": float("nan")}
+    try:
+        fields = {}
+        for line in Path(f"/proc/{pid}/smaps_rollup").read_text().splitlines()[1:]:
+            name, value, *_ = line.split()
+            fields[name.rstrip(":")] = int(value) / 1024.0
+        out["pss"] = fields["Pss"]
+        out["uss"] = fields["Private_Clean"] + fields["Private_Dirty"]
+    except (OSError, KeyError, ValueError):
+        pass
+    return {k: round(v, 1) for k, v in out.items()}
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds process ``pid`` has used (from /proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _jobs(cfg: Config, episodes: range, epsilon: float) -> list[Job]:
     return [Job(e, derive_seed(cfg.seed, TRAIN_STREAM, e),
                 derive_seed(cfg.seed, COLLECT_STREAM, e), epsilon) for e in episodes]
@@ -68,21 +95,23 @@ def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[st
     env = make_env(cfg)
     learner = make_learner(cfg, EnvSpec.from_env(env))
     load_before = os.getloadavg()
-    worker_rss: list[float] = []
+    worker_mem: list[dict[str, float]] = []
+    cpu_workers: list[float] = []
     ticks = 0
     if workers == 1:
         recorded_episode(learner, env, derive_seed(cfg.seed, TRAIN_STREAM, 0), epsilon)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for e in range(1, episodes + 1):
             ticks += recorded_episode(learner, env, derive_seed(cfg.seed, TRAIN_STREAM, e),
                                       epsilon).ticks
-        seconds = time.perf_counter() - t0
+        seconds, cpu_main = time.perf_counter() - t0, time.process_time() - c0
     else:
         with Collector(cfg.replace(num_envs=workers), workers) as collector:
             for ep in collector.collect(learner.acting_weights(),
                                         _jobs(cfg, range(workers), epsilon)):
                 record_collected(learner, ep)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
+            w0 = [cpu_seconds(pid) for pid in collector.pids]
             e = workers
             while e < workers + episodes:
                 last = min(e + workers, workers + episodes)
@@ -91,11 +120,18 @@ def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[st
                     record_collected(learner, ep)
                     ticks += len(ep.ticks)
                 e = last
-            seconds = time.perf_counter() - t0
-            worker_rss = [round(rss_mib(pid), 1) for pid in collector.pids]
+            seconds, cpu_main = time.perf_counter() - t0, time.process_time() - c0
+            cpu_workers = [round(cpu_seconds(pid) - c, 3)
+                           for pid, c in zip(collector.pids, w0)]
+            worker_mem = [memory_mib(pid) for pid in collector.pids]
     return {"workers": workers, "epsilon": epsilon, "episodes": episodes, "ticks": ticks,
             "seconds": round(seconds, 3), "ticks_per_s": round(ticks / seconds, 2),
-            "rss_mib_main": round(rss_mib(), 1), "rss_mib_workers": worker_rss,
+            "cpu_s_main": round(cpu_main, 3), "cpu_s_workers": cpu_workers,
+            # the wall time without other jobs on the cores: the main process's work
+            # (between rounds, serial) plus the busiest worker's
+            "ticks_per_s_uncontended": round(
+                ticks / (cpu_main + max(cpu_workers, default=0.0)), 2),
+            "memory_mib_main": memory_mib(), "memory_mib_workers": worker_mem,
             "loadavg_before": [round(v, 2) for v in load_before],
             "loadavg_after": [round(v, 2) for v in os.getloadavg()]}
 
@@ -103,8 +139,8 @@ def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[st
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     p = argparse.ArgumentParser(prog="python -m eval.bench.collection", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--episodes", type=int, default=8,
-                   help="timed episodes per measurement (default 8)")
+    p.add_argument("--episodes", type=int, default=20,
+                   help="timed episodes per measurement (default 20)")
     p.add_argument("--workers", default="1,2", help="values of K, e.g. 1,2 (default)")
     p.add_argument("--policies", default="random,learned",
                    help=f"comma-separated, of {list(POLICIES)}")
@@ -129,22 +165,29 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "grid_size": cfg.grid_size, "horizon": cfg.horizon, "algo": cfg.algo,
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version(), "torch": torch.__version__},
-        "goal_ratio": GOAL_RATIO, "results": [], "ratio": {}}
+        "goal_ratio": GOAL_RATIO, "results": [], "ratio": {},
+        "ratio_uncontended": {}}
     t0 = time.perf_counter()
     for policy in policies:
-        by_k = {}
+        by_k, by_unc = {}, {}
         for k in ks:
             r = {"policy": policy, **measure(cfg, k, POLICIES[policy], args.episodes)}
             report["results"].append(r)
             by_k[k] = r["ticks_per_s"]
+            by_unc[k] = r["ticks_per_s_uncontended"]
+            rss = [m["rss"] for m in r["memory_mib_workers"]]
+            uss = [m["uss"] for m in r["memory_mib_workers"]]
             print(f"{policy:8s} K={k}: {r['ticks_per_s']:8.1f} ticks/s  ({r['ticks']} ticks "
-                  f"in {r['seconds']:.1f} s; RSS main {r['rss_mib_main']} MiB, workers "
-                  f"{r['rss_mib_workers']}; load {r['loadavg_after'][0]})", flush=True)
+                  f"in {r['seconds']:.1f} s; RSS main {r['memory_mib_main']['rss']} MiB, "
+                  f"workers RSS {rss} USS {uss}; load {r['loadavg_after'][0]})", flush=True)
         if 1 in by_k:
             report["ratio"][policy] = {str(k): round(v / by_k[1], 3)
                                        for k, v in by_k.items() if k != 1}
+            report["ratio_uncontended"][policy] = {
+                str(k): round(v / by_unc[1], 3) for k, v in by_unc.items() if k != 1}
     report["elapsed_s"] = round(time.perf_counter() - t0, 1)
-    print("ratio to K=1:", report["ratio"])
+    print("ratio to K=1:", report["ratio"], "uncontended (from CPU time):",
+          report["ratio_uncontended"])
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")

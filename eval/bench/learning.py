@@ -147,9 +147,10 @@ def run_until(cfg: Config, *, target: float, max_episodes: int | None = None,
             return hold_episodes == 0
         return trainer.episode >= max_episodes or trainer.wall_time >= max_seconds
 
-    # checkpoint_every and episodes do not change the trajectory (RESUMABLE_CHANGES);
-    # `until` always stops the run, so it writes no checkpoint at all
-    run_cfg = cfg.replace(episodes=max_episodes + hold_episodes, checkpoint_every=0)
+    # checkpoint_every/_minutes and episodes do not change the trajectory
+    # (RESUMABLE_CHANGES); `until` always stops the run, so it writes no checkpoint at all
+    run_cfg = cfg.replace(episodes=max_episodes + hold_episodes, checkpoint_every=0,
+                          checkpoint_minutes=0.0)
     with tempfile.TemporaryDirectory(prefix="run_until_") as run_dir:
         trainer = Trainer(run_cfg, run_dir, progress=False, tensorboard=False)
         trainer.train(until=until)
