@@ -108,8 +108,9 @@ def load_policy(run_dir: str | Path, *, checkpoint: str | Path | None = None,
             f"the {cfg.backend} env differs in {diffs}: "
             + "; ".join(f"{k}: {getattr(train_spec, k)} vs {getattr(spec, k)}" for k in diffs)
         )
-    # The replay is sized by the horizon; build the learner as trained, then act anywhere.
-    learner = make_learner(run_cfg, train_spec)
+    # The replay is sized by the horizon; build the learner as trained (on the CPU,
+    # wherever it trained), then act anywhere.
+    learner = make_learner(run_cfg.replace(device="cpu"), train_spec)
     learner.load_state_dict(state["learner"])
     counters = dict(state["counters"], checkpoint=str(path))
     return cfg, learner, counters
