@@ -23,7 +23,16 @@ one episode that is never filled). The trainer (:mod:`learners.train`, ``num_env
    every ``eval_every``-th episode, then checkpoints at the round's end.
 
 So a run is reproducible for a given seed and K and resumes bit for bit from its
-checkpoints (which lie at round ends). It differs from the K = 1 in-process loop (whose
+checkpoints (which lie at round ends).
+
+``collect_mode: async`` trades that for speed: every worker runs one episode at a time
+with the weights of the moment it was handed the job (:meth:`Collector.submit`), and the
+trainer consumes episodes as they arrive (:meth:`Collector.wait_any`), giving that
+worker its next job at once, so collection overlaps the learner's updates. Not
+reproducible (which episode arrives first depends on timing); the metrics rows count
+episodes in the order they were consumed, each with the epsilon and hysteresis of its
+own episode index; a resumed async run hands out the episode indices from the consumed
+count again (an episode in flight at the checkpoint may be run twice). It differs from the K = 1 in-process loop (whose
 episodes act with the weights of the moment, from the learner's own stream): K = 1 keeps
 that loop exactly. Extending ``episodes`` of a finished run whose episode count is not a
 multiple of K shifts the later rounds, so it is not the longer run bit for bit.
@@ -236,6 +245,8 @@ class Collector:
         self.conns: list[Connection] = []
         self.procs: list[Any] = []
         self.pids: list[int] = []
+        self._work: list[list[Job] | None] = [None] * num_workers
+        self._got: list[list[CollectedEpisode]] = [[] for _ in range(num_workers)]
         try:
             for k in range(num_workers):
                 parent, child = ctx.Pipe()
@@ -283,34 +294,52 @@ class Collector:
                              f"worker traceback:\n{msg[2]}")
         return msg
 
-    def collect(self, weights: dict[str, np.ndarray], jobs: Sequence[Job]
-                ) -> list[CollectedEpisode]:
-        """Run ``jobs`` (one round) with ``weights``; the episodes in episode order."""
-        K = self.num_workers
-        share: list[list[Job]] = [list(jobs[k::K]) for k in range(K)]
-        for k in range(K):
-            if share[k]:
-                self.conns[k].send(("round", weights, share[k]))
-        got: list[CollectedEpisode] = []
-        pending = [k for k in range(K) if share[k]]
-        next_ep = {k: share[k][0].episode for k in pending}
-        while pending:
+    def submit(self, k: int, weights: dict[str, np.ndarray], jobs: Sequence[Job]) -> None:
+        """Give idle worker ``k`` ``jobs`` to run with ``weights``; :meth:`wait_any`
+        returns their episodes."""
+        if self._work[k] is not None:
+            raise RuntimeError(f"collector worker {k} is still busy")
+        self._work[k], self._got[k] = list(jobs), []
+        self.conns[k].send(("round", weights, list(jobs)))
+
+    def _next_episode(self, k: int) -> int | None:
+        done = {ep.episode for ep in self._got[k]}
+        rest = [j.episode for j in self._work[k] or [] if j.episode not in done]
+        return rest[0] if rest else None
+
+    def wait_any(self) -> tuple[int, list[CollectedEpisode]]:
+        """Block until a busy worker has finished its jobs: (worker, its episodes)."""
+        while True:
+            pending = [k for k in range(self.num_workers) if self._work[k] is not None]
+            if not pending:
+                raise RuntimeError("no collector worker has work")
             ready = wait([self.conns[k] for k in pending], timeout=1.0)
             if not ready:
                 for k in pending:
                     if not self.procs[k].is_alive() and not self.conns[k].poll(0):
-                        raise self._fail(k, next_ep[k], "the process exited with code "
-                                         f"{self.procs[k].exitcode}")
+                        raise self._fail(k, self._next_episode(k), "the process exited "
+                                         f"with code {self.procs[k].exitcode}")
                 continue
             for conn in ready:
                 k = self.conns.index(conn)
-                msg = self._recv(k, next_ep.get(k), None)
+                msg = self._recv(k, self._next_episode(k), None)
                 if msg[0] == "episode":
-                    got.append(msg[1])
-                    rest = [j.episode for j in share[k] if j.episode > msg[1].episode]
-                    next_ep[k] = rest[0] if rest else None
+                    self._got[k].append(msg[1])
                 elif msg[0] == "round_done":
-                    pending.remove(k)
+                    got, self._work[k], self._got[k] = self._got[k], None, []
+                    return k, got
+
+    def collect(self, weights: dict[str, np.ndarray], jobs: Sequence[Job]
+                ) -> list[CollectedEpisode]:
+        """Run ``jobs`` (one round) with ``weights``, job ``i`` on worker ``i % K``;
+        the episodes in episode order."""
+        K = self.num_workers
+        for k in range(K):
+            if jobs[k::K]:
+                self.submit(k, weights, jobs[k::K])
+        got: list[CollectedEpisode] = []
+        while any(w is not None for w in self._work):
+            got.extend(self.wait_any()[1])
         got.sort(key=lambda ep: ep.episode)
         want = sorted(j.episode for j in jobs)
         if [ep.episode for ep in got] != want:  # pragma: no cover - a protocol bug

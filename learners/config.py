@@ -35,6 +35,8 @@ DEFAULT_HYSTERESIS = {"dec-hddrqn": (0.2, 0.4), "dec-hdrqn": (0.2, 0.4),
                       "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0)}
 #: the learner's torch device; "auto" = cuda where torch sees a GPU, else cpu.
 DEVICES = ("cpu", "cuda", "auto")
+#: how collector workers (``num_envs`` > 1) run: reproducible rounds, or as fast as they can.
+COLLECT_MODES = ("sync", "async")
 
 #: algorithms whose agents act with primitive actions (every tick is a decision point).
 PRIMITIVE_ALGOS = ("dec-hdrqn",)
@@ -136,6 +138,10 @@ class Config:
     #: with its own env, acting with the learner's weights of the round's start (see
     #: :mod:`learners.collector`; reproducible for a given seed and K).
     num_envs: int = 1
+    #: "sync": rounds of num_envs episodes with the round's start weights, reproducible;
+    #: "async": each worker's next episode with the weights of the moment, the learner
+    #: consuming episodes as they arrive (faster; not reproducible).
+    collect_mode: str = "sync"
     #: backend of the final greedy video (``final.mp4``); None = the training backend.
     video_backend: str | None = None
     #: start from the network weights (online and target; not the optimiser, replay or
@@ -156,6 +162,7 @@ class Config:
         _choice("backend", self.backend, BACKENDS)
         _choice("rnn_type", self.rnn_type, RNN_TYPES)
         _choice("device", self.device, DEVICES)
+        _choice("collect_mode", self.collect_mode, COLLECT_MODES)
         _choice("trace_state", self.trace_state, TRACE_STATES)
         _choice("hysteresis_form", self.hysteresis_form, HYSTERESIS_FORMS)
         if self.video_backend is not None:

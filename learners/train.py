@@ -450,6 +450,8 @@ class Trainer:
         try:
             if cfg.num_envs == 1:
                 stopped = self._train_inline(log, stop_after, until)
+            elif cfg.collect_mode == "async":
+                stopped = self._train_async(log, stop_after, until)
             else:
                 stopped = self._train_rounds(log, stop_after, until)
         finally:
@@ -509,15 +511,11 @@ class Trainer:
                     return True
                 t0 = time.perf_counter()
                 first, last = self.episode, min(self.episode + K, cfg.episodes)
-                jobs = [Job(e, derive_seed(cfg.seed, TRAIN_STREAM, e),
-                            derive_seed(cfg.seed, COLLECT_STREAM, e), exploration(cfg, e)[0])
-                        for e in range(first, last)]
+                jobs = [self._job(e) for e in range(first, last)]
                 try:
                     episodes = collector.collect(self.learner.acting_weights(), jobs)
                 except CollectorError:
-                    done = ckpt.list_checkpoints(self.run_dir)
-                    if self.episode > 0 and (not done or done[-1][0] != self.episode):
-                        self.save_checkpoint()
+                    self._checkpoint_after_failure()
                     raise
                 crossed = False
                 for ep in episodes:
@@ -534,6 +532,57 @@ class Trainer:
                         return True
                 if self._checkpoint_due(crossed):
                     self.save_checkpoint()
+        finally:
+            collector.close()
+        return False
+
+    def _job(self, e: int) -> Job:
+        """Training episode ``e`` for a collector worker."""
+        seed = self.cfg.seed
+        return Job(e, derive_seed(seed, TRAIN_STREAM, e), derive_seed(seed, COLLECT_STREAM, e),
+                   exploration(self.cfg, e)[0])
+
+    def _checkpoint_after_failure(self) -> None:
+        """Checkpoint the consumed episodes (unless that checkpoint exists) before a
+        worker failure ends the run."""
+        done = ckpt.list_checkpoints(self.run_dir)
+        if self.episode > 0 and (not done or done[-1][0] != self.episode):
+            self.save_checkpoint()
+
+    def _train_async(self, log: Callable[..., None], stop_after: int | None,
+                     until: Callable[[Trainer], bool] | None) -> bool:
+        """``collect_mode: async`` (see :mod:`learners.collector`): each worker runs one
+        episode at a time with the weights of the moment, the episodes consumed as they
+        arrive; not reproducible. True when stopped early."""
+        cfg = self.cfg
+        start_episode, next_job = self.episode, self.episode
+        collector = Collector(cfg, cfg.num_envs, self._env_factory)
+        try:
+            for k in range(collector.num_workers):
+                if next_job < cfg.episodes:
+                    collector.submit(k, self.learner.acting_weights(), [self._job(next_job)])
+                    next_job += 1
+            t0 = time.perf_counter()
+            while self.episode < cfg.episodes:
+                if stop_after is not None and self.episode - start_episode >= stop_after:
+                    return True
+                try:
+                    k, (ep,) = collector.wait_any()
+                except CollectorError:
+                    self._checkpoint_after_failure()
+                    raise
+                if next_job < cfg.episodes:
+                    collector.submit(k, self.learner.acting_weights(), [self._job(next_job)])
+                    next_job += 1
+                eps, hyst = exploration(cfg, ep.episode)
+                train_ret, n, loss = self._consume_episode(ep, hyst)
+                self.episode += 1
+                log(self.episode - 1, eps, hyst, train_ret, n, loss, t0)
+                t0 = time.perf_counter()
+                if self._checkpoint_due(self.episode % max(1, cfg.checkpoint_every) == 0):
+                    self.save_checkpoint()
+                if until is not None and until(self):
+                    return True
         finally:
             collector.close()
         return False

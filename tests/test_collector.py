@@ -16,7 +16,7 @@ from learners.collector import CollectedEpisode, CollectorError, Job, actor_conf
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import COLLECT_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
-from learners.train import Trainer, default_learner_factory, make_env
+from learners.train import Trainer, default_learner_factory, exploration, make_env
 from macmujoco.envs.vector import SequentialVectorEnv
 
 #: the collector runs: 10 episodes, rounds of 2 (stored recurrent states travel back).
@@ -120,6 +120,20 @@ def test_an_episode_depends_on_its_index_not_on_its_worker_or_world():
     assert [t[2] for t in greedy.ticks] == want
 
 
+def test_async_collection_trains_every_episode_once(tmp_path):
+    """collect_mode async (not reproducible): every episode index runs once, with its
+    own epsilon; every collected tick counts towards the updates."""
+    cfg = PAR.replace(episodes=6, collect_mode="async", checkpoint_every=0)
+    trainer = train(cfg, tmp_path / "async")
+    rows = read_rows(tmp_path / "async")
+    assert [int(r["episode"]) for r in rows] == list(range(1, 7))
+    assert sum(int(r["episode_ticks"]) for r in rows) == trainer.ticks
+    assert 0 < trainer.updates <= trainer.ticks // cfg.train_every
+    assert sorted(float(r["epsilon"]) for r in rows) == \
+        sorted(exploration(cfg, e)[0] for e in range(6))
+    assert [e for e, _ in ckpt.list_checkpoints(tmp_path / "async")] == [6]
+
+
 class FakeClock:
     """20 s of wall time per finished training episode."""
 
@@ -208,6 +222,7 @@ def test_first_wall_time_checkpoint_comes_within_a_minute(tmp_path):
     ("num_envs", -1, "num_envs=-1 must be >= 1"),
     ("device", "tpu", "device='tpu' is not allowed; choose one of \\['cpu', 'cuda', 'auto'\\]"),
     ("checkpoint_minutes", -1.0, "checkpoint_minutes=-1.0 must be >= 0"),
+    ("collect_mode", "fast", "collect_mode='fast' is not allowed; choose one of"),
 ])
 def test_bad_values_name_the_field(field, value, match):
     with pytest.raises(ValueError, match=match):
