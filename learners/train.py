@@ -67,7 +67,7 @@ from tqdm import tqdm
 
 import macmujoco
 from learners import checkpoint as ckpt
-from learners.base import EnvSpec
+from learners.base import EnvSpec, resolve_device
 from learners.collector import (
     CollectedEpisode,
     Collector,
@@ -222,6 +222,7 @@ class Trainer:
                  env_factory: Callable[[Config], Any] | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  _resuming: bool = False) -> None:
+        resolve_device(cfg.device)  # a device that is not there fails before any file
         self.cfg = cfg
         self.run_dir = Path(run_dir)
         self.progress = progress
