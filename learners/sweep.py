@@ -58,7 +58,7 @@ if TYPE_CHECKING:
 
 LAUNCHERS = ("process", "ray")
 #: config fields a resumed or skipped run may differ in from the asked config.
-FREE_FIELDS = ("episodes", "checkpoint_every")
+FREE_FIELDS = ("episodes", "checkpoint_every", "checkpoint_minutes")
 
 
 @dataclass
