@@ -10,8 +10,10 @@
 * :class:`BoxPush`: Push (and the primitive Move_forward, with a distance of one
   cell). A :class:`~macmujoco.controllers.mobile.Push` that also ends when a box reaches
   the goal area, when it arrives in the last cell before the boundary, on touching the
-  boundary or the teammate, and when it presses on the big box while the big box does
-  not move (pushing it alone). Hits set the outcome's ``penalty``.
+  boundary or the teammate, and when it pushes the big box alone: pressing on it while
+  the teammate has not touched it in this push, whether the box stays still (0.5 s) or
+  moves (2 cm): FAILED with the penalty, never a penalty-free stall. Hits set the
+  outcome's ``penalty``.
 * :class:`CardinalTurn`: Turn_left / Turn_right to the next compass heading.
 
 The world queries (where the boxes and the teammate are, which geoms are what) come
@@ -37,12 +39,13 @@ if TYPE_CHECKING:
 
 #: clearance (m) kept between a planned robot path and the boxes / the teammate
 PATH_CLEARANCE = 0.04
-#: Push: "pushing the big box alone" is pressing on it for this many seconds while it
-#: moves slower than BIG_BOX_STILL m/s ...
+#: Push: "pushing the big box alone" is pressing on it while the teammate has not
+#: touched it during this push (a joint push), and either for this many seconds while
+#: it moves slower than BIG_BOX_STILL m/s ...
 ALONE_WINDOW = 0.5
 BIG_BOX_STILL = 0.02  # m/s
-#: ... and that has moved less than this (m) since the push began (else it was pushed
-#: together with the teammate, and a stall afterwards is no "pushing alone")
+#: ... or while it has moved this far (m) since the push began (the physics let one
+#: robot move it: also a failed push with the penalty, never a penalty-free stall)
 BOX_MOVED = 0.02
 #: Move_forward: a move this close (m) to the next cell's centre at the tick's end arrived
 ARRIVAL_TOL = 0.03
@@ -58,6 +61,8 @@ class BoxWorld(Protocol):
     grid: Grid
     #: geoms of the boxes (what a push may touch besides walls and the teammate)
     solid_geoms: frozenset[int]
+    #: the two robots, by agent index (a push asks whether the teammate is on the box)
+    robots: list[TurtleBot]
 
     def obstacles(self, me: int) -> list[tuple[float, float, float, float]]:
         """Axis-aligned rectangles (x0, y0, x1, y1) m of the boxes and the teammate's
@@ -276,6 +281,7 @@ class BoxPush(Push):
         self._alone_since = math.inf
         self._touched = False
         self._on_big_box = False
+        self._joined = False  # the teammate touched the big box while this robot did
         self._box_start = self.world.big_box_pose()[:2]
         self._walls = sim.wall_geoms
         self._solid = self.world.solid_geoms | self.teammate_geoms | sim.wall_geoms
@@ -296,6 +302,9 @@ class BoxPush(Push):
             if contacts & self.teammate_geoms:
                 return Status.FAILED, "blocked by teammate"
             self._on_big_box = bool(contacts & self.big_box_geoms)
+            if self._on_big_box and not self._joined:
+                mate = self.world.robots[1 - self.me]
+                self._joined = mate.touching(self.big_box_geoms) is not None
         else:
             self._on_big_box = False
         end = super()._check(sim)  # distance and stall (walls are handled above)
@@ -305,14 +314,19 @@ class BoxPush(Push):
             return end
         if self._stop_at is not None and self.travelled >= self._stop_at - 0.01:
             return Status.SUCCEEDED, "stopped at the boundary (last cell)"
-        if self._on_big_box and self.world.big_box_speed() < BIG_BOX_STILL and \
-                not self._box_moved():
-            now = sim.data.time
-            if self._alone_since == math.inf:
-                self._alone_since = now
-            elif now - self._alone_since >= ALONE_WINDOW - 1e-6:
+        if self._on_big_box and not self._joined:
+            if self._box_moved():
                 self.penalty = True
-                return Status.FAILED, "pushed the big box alone (it does not move)"
+                return Status.FAILED, "pushed the big box alone (it moved)"
+            if self.world.big_box_speed() < BIG_BOX_STILL:
+                now = sim.data.time
+                if self._alone_since == math.inf:
+                    self._alone_since = now
+                elif now - self._alone_since >= ALONE_WINDOW - 1e-6:
+                    self.penalty = True
+                    return Status.FAILED, "pushed the big box alone (it does not move)"
+            else:
+                self._alone_since = math.inf
         else:
             self._alone_since = math.inf
         return None
@@ -324,9 +338,9 @@ class BoxPush(Push):
         return math.hypot(x - x0, y - y0) >= BOX_MOVED
 
     def _stall_reason(self, contacts: set[int], reason: str) -> tuple[Status, str]:
-        if contacts & self.big_box_geoms and not self._box_moved():
+        if contacts & self.big_box_geoms and not self._joined:
             self.penalty = True
-            return Status.FAILED, "pushed the big box alone (it does not move)"
+            return Status.FAILED, "pushed the big box alone"
         return Status.FAILED, reason
 
     def _command(self, sim: Simulation) -> None:
@@ -363,10 +377,10 @@ class BoxPush(Push):
         if status is not Status.TIMED_OUT:
             return super().interrupt(reason, status)
         if self.status is Status.RUNNING:
-            if self.world.big_box_speed() < BIG_BOX_STILL and not self._box_moved() and \
-                    self.robot.contact_geoms() & self.big_box_geoms:
+            if not self._joined and self.robot.contact_geoms() & self.big_box_geoms and (
+                    self.world.big_box_speed() < BIG_BOX_STILL or self._box_moved()):
                 self.penalty = True
-                self.finish(Status.FAILED, "pushed the big box alone (it does not move)")
+                self.finish(Status.FAILED, "pushed the big box alone")
             elif self.travelled >= self.distance - ARRIVAL_TOL:
                 self.finish(Status.SUCCEEDED, f"moved {self.travelled:.3f} m to the next cell "
                                               f"(asked {self.distance:.3f} m)")

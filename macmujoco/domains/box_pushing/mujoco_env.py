@@ -17,9 +17,11 @@ Macro-actions (``actions="macro"``), run by controllers at ``control_period``:
   first touches something, so an impact does not shove a box). SUCCEEDED when a box
   reaches the goal area or the robot arrives in the last cell before the boundary;
   FAILED with a -5 penalty on touching the boundary (a push started in that last cell)
-  or when it presses on the big box for 0.5 s while the big box stays still and has not
-  moved since the push began (pushing it alone); FAILED without penalty when it
-  touches the teammate or stalls against anything else. Two robots pushing the big box
+  or when it pushes the big box alone: it presses on the big box while the teammate has
+  not touched it during this push, and the box either stays still for 0.5 s or moves
+  2 cm (should the physics let one robot move it, that is a penalised failure too, not
+  a penalty-free stall); FAILED without penalty when it touches the teammate or stalls
+  against anything else. Two robots pushing the big box
   adjust their speeds to its yaw, which keeps it square.
 * 5 Turn_left, 6 Turn_right: turn in place to the next compass heading; 7 Stay. One
   tick each (a turn takes ~0.8 s; one that is not done at the tick's end is TIMED_OUT).
@@ -34,8 +36,11 @@ When a box reaches the goal every Push ends SUCCEEDED; a teammate's other macro-
 still running at that tick is reported ``running`` (as in the abstract backend).
 
 Whether the big box moves is decided by the physics alone: its sliding friction is 1.5
-times what one robot's wheel motors can push, so one robot stalls against it and two
-side by side move it (tests check both).
+times what one robot's wheel motors can push, and its torsional friction makes turning
+it about a far corner (what an off-centre push tries) as hard as sliding it, so one
+robot stalls against it (box mass or friction down to 0.8x, robot mass 0.8x-1.2x) and
+two side by side move it (box mass up to 1.2x); tests check the corners
+(:mod:`macmujoco.domains.box_pushing.scene`).
 
 Rewards per tick (shared): -0.1; +10 when a small box's centre enters the goal area,
 +100 for the big box (the episode then terminates); -5 per hit. Truncation at

@@ -18,6 +18,20 @@ Physical design (SI units):
   grip than that. So one robot pushing alone stalls its motors against a box in static
   friction, while two side by side have 2/1.5 = 1.33 times the force needed. This is
   physics, checked by tests; no rule in the code moves or blocks the box.
+* the big box's torsional friction (``condim`` 4, :data:`BIG_BOX_TORSION` ``x cell`` m
+  at each of its four floor contacts): a robot pushes the big box at the centre of one
+  half, a quarter of its length off its centre, and sliding friction alone lets such a
+  push turn the box about its far end with 0.64 times the force that slides it (one
+  robot turned it ~35 degrees at 0.8x box mass). With the torsion the turn costs more
+  than the slide, and the margin is what the ratio gives: one robot at full torque for
+  3 s moves the box < 2 cm and turns it < 2 degrees with box mass or friction 0.8x to
+  1.2x and robot mass 0.8x to 1.2x (margin 1.2 at 0.8x), while two robots still deliver
+  it at 1.2x box mass (margin 1.11). The range is of one factor at a time: the
+  0.8 x 0.8 corner (0.64 of the nominal friction force) and a two-robot push at
+  1.2 x 1.2 (1.44) span 2.25x, more than the 2x between one and two robots' thrust, so
+  no ratio serves both. A robot charging the box at full torque from its Move_to
+  waypoint (~15 cm, ~1 m/s at impact) does move it by its momentum; the macro-actions
+  never do that (Push approaches at 0.1 m/s until the bumper touches).
 * friction: elliptic cones with ``impratio`` 10, so static friction holds (MuJoCo's
   default soft pyramidal friction lets a box under a sub-threshold push creep ~1 cm/s);
   the boxes' and the bumper's friction win against the floor's by ``priority``.
@@ -58,6 +72,11 @@ BOX_FRICTION = 0.5  # sliding friction coefficient against the floor (wins by pr
 FLOOR_FRICTION = 1.5
 #: the big box's sliding friction force / the largest thrust of one robot
 BIG_BOX_FRICTION_RATIO = 1.5
+#: torsional friction of the big box's floor contacts per metre of cell side (m / m):
+#: 0.3 m at 0.5 m cells, 2.4 times the 0.125 m (sliding friction x the push's offset of
+#: half a cell) above which turning the box under a one-robot push costs more than
+#: sliding it
+BIG_BOX_TORSION = 0.6
 #: friction of the robots' bumper (shell) against anything (it wins by priority)
 BUMPER_FRICTION = 0.2
 #: contact time constant (s) and damping ratio of the casters against the floor
@@ -177,7 +196,7 @@ def build_scene(spec: SceneSpec) -> WorldBuilder:
     x, y = grid.centre(bx + 0.5, by)
     length, depth = spec.big_box_size
     _add_box(b, BIG_BOX_PREFIX, (length, depth, BOX_HEIGHT), spec.big_box_mass, (x, y),
-             (0.6, 0.25, 0.2, 1.0))
+             (0.6, 0.25, 0.2, 1.0), torsion=BIG_BOX_TORSION * grid.cell)
     return b
 
 
@@ -208,15 +227,19 @@ def _filter_robot_collisions(frame) -> None:
 
 
 def _add_box(b: WorldBuilder, prefix: str, size: tuple[float, float, float], mass: float,
-             xy: tuple[float, float], rgba: tuple[float, ...]) -> None:
+             xy: tuple[float, float], rgba: tuple[float, ...], torsion: float = 0.0) -> None:
+    """A free box of full extents ``size`` (m) and ``mass`` (kg) at ``xy`` (m);
+    ``torsion`` > 0: torsional friction (m) of its floor contacts (``condim`` 4)."""
 
     model = mjcf.RootElement(model=prefix)
     body = model.worldbody.add("body", name="box")
     sx, sy, sz = size
     bits = _FLOOR_BIT | _BODY_BIT
     body.add("geom", name="box", type="box", size=[sx / 2, sy / 2, sz / 2],
-             pos=[0, 0, sz / 2], mass=mass, friction=[BOX_FRICTION, 0.005, 0.0001],
-             rgba=list(rgba), condim=3, contype=bits, conaffinity=bits, priority=1)
+             pos=[0, 0, sz / 2], mass=mass,
+             friction=[BOX_FRICTION, torsion if torsion > 0 else 0.005, 0.0001],
+             rgba=list(rgba), condim=4 if torsion > 0 else 3, contype=bits,
+             conaffinity=bits, priority=1)
     b.add_object(prefix, model, (xy[0], xy[1], 0.0))
 
 
