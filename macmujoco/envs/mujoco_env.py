@@ -51,6 +51,11 @@ class MujocoMacroEnv(MacroEnv):
 
     #: cameras of the scene that ``camera=`` may name
     cameras: ClassVar[tuple[str, ...]] = ("overview", "perspective")
+    #: the physics timesteps (s) this domain's scene was validated at, (lowest, highest):
+    #: its tests and scripted policies' results hold there (issue 15). Outside it the
+    #: constructor raises a ValueError naming the range, unless it is given
+    #: ``allow_unvalidated_timestep=True`` (then a warning).
+    validated_timesteps: ClassVar[tuple[float, float]] = (0.01, 0.01)
     backend = "mujoco"
     sim: Simulation
 
@@ -70,6 +75,23 @@ class MujocoMacroEnv(MacroEnv):
         self._frame_callback = frame_callback
         self._frame_count = 0
         self._renderer: OffscreenRenderer | None = None
+
+    @classmethod
+    def check_timestep(cls, physics_timestep: float, allow_unvalidated: bool = False) -> None:
+        """ValueError (a ``UserWarning`` when ``allow_unvalidated``) when
+        ``physics_timestep`` (s) lies outside :attr:`validated_timesteps`."""
+        lo, hi = cls.validated_timesteps
+        if isinstance(physics_timestep, (int, float)) and not isinstance(physics_timestep, bool) \
+                and lo * (1 - 1e-9) <= physics_timestep <= hi * (1 + 1e-9):
+            return
+        span = f"{lo:g} s" if lo == hi else f"[{lo:g}, {hi:g}] s"
+        msg = (f"physics_timestep={physics_timestep!r} is outside the timesteps {cls.__name__} "
+               f"was validated at ({span}); pass allow_unvalidated_timestep=True to run it "
+               f"anyway")
+        if not allow_unvalidated:
+            raise ValueError(msg)
+        import warnings
+        warnings.warn(msg, UserWarning, stacklevel=3)
 
     def _use_simulation(self, sim: Simulation) -> Simulation:
         """Make ``sim`` this env's world (call once, from ``__init__``); returns it."""

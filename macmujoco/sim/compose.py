@@ -91,6 +91,8 @@ class WorldBuilder:
             raise ValueError(f"arena size={self.size!r} must be two positive lengths (m)")
         self.size = (sx, sy)
         self.root = self._make_arena()
+        #: (base body, bumper geom) of the robots attached so far that have a bumper
+        self._bumpers: list[tuple[mjcf.Element, mjcf.Element]] = []
 
     # ------------------------------------------------------------------ arena
     def _make_arena(self) -> mjcf.RootElement:
@@ -191,12 +193,35 @@ class WorldBuilder:
             raise ValueError(f"prefix {prefix!r} is already used; used: {sorted(self.entities)}")
         x, y, yaw = check_pose(pose, "pose")
         frame = self.root.attach(model)
+        if robot is not None and robot.bumper is not None:
+            self._pair_bumpers(prefix, model, robot.bumper)
         frame.pos = [x, y, 0.0]
         frame.quat = list(quat_from_yaw(yaw))
         if free:
             frame.add("freejoint", name="root")
         self.entities[prefix] = _Entity(robot, (x, y, yaw))
         return frame
+
+    def _pair_bumpers(self, prefix: str, model: mjcf.RootElement,
+                      bumper: tuple[str, float, float]) -> None:
+        """Give the robot ``prefix`` just attached its bumper sphere (geom ``bumper``,
+        :attr:`RobotHandle.bumper <macmujoco.sim.robots.RobotHandle.bumper>`), pair it
+        with the bumpers of the robots attached before it and exclude every other
+        contact between their bodies. The pair's friction is that of the robot's shell
+        (geom ``base_shell``) when it has one."""
+        name, radius, height = bumper
+        body = model.find("body", name)
+        if body is None:
+            raise ValueError(f"robot {prefix!r} has no bumper body {name!r}")
+        geom = body.add("geom", name="bumper", type="sphere", size=[radius],
+                        pos=[0.0, 0.0, height], contype=0, conaffinity=0, group=4, mass=0)
+        shell = model.find("geom", "base_shell")
+        mu = float(shell.friction[0]) if shell is not None and shell.friction is not None else 0.3
+        for other_body, other_geom in self._bumpers:
+            self.root.contact.add("exclude", body1=other_body, body2=body)
+            self.root.contact.add("pair", geom1=other_geom, geom2=geom, condim=3,
+                                  friction=[mu, mu, 0.005, 0.0001, 0.0001])
+        self._bumpers.append((body, geom))
 
     # ----------------------------------------------------------------- compile
     def compile(self) -> mujoco.MjModel:

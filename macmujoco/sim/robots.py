@@ -35,6 +35,11 @@ class RobotHandle:
     kind = "robot"
     #: its MJCF asset (a path under ``assets/``)
     asset = ""
+    #: the robot's bumper sphere (body name, radius m, height m of its centre above the
+    #: robot's origin), or None: ``WorldBuilder`` adds it as geom ``bumper`` in no
+    #: collision but explicit pairs, pairs the bumpers of every two such robots, and
+    #: excludes every other contact between their bodies
+    bumper: tuple[str, float, float] | None = None
 
     def __init__(self, sim: Simulation, prefix: str) -> None:
         self.sim = sim
@@ -172,6 +177,12 @@ class TurtleBot(RobotHandle):
 
     kind = "turtlebot"
     asset = "robots/turtlebot.xml"
+    #: a sphere of the shell's radius at the shell's mid-height, in no collision but the
+    #: explicit robot-robot pair: sphere-sphere contacts have the normal along the line
+    #: of centres (horizontal for two upright robots), where the two shell cylinders'
+    #: convex-collider contact could come out vertical with a depth of the whole shell
+    #: height and launch a robot (random Box Pushing episodes, ~1 in 100)
+    bumper = ("base", 0.176, 0.06)
     #: wheel radius (m) and separation (m): must match the MJCF.
     wheel_radius = 0.035
     wheel_separation = 0.23

@@ -145,6 +145,8 @@ class BoxPushingEnv(MujocoMacroEnv):
         cell_size: cell side (m), 0.45..1.0.
         physics_timestep, control_period, decision_tick: the clocks (s); defaults
             10 ms / 100 ms / 1 s (:data:`macmujoco.sim.DEFAULT_CLOCKS`).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_size: (width, height) of rendered frames (px).
         camera: ``"overview"`` or ``"perspective"``.
         overlay: draw the macro-actions, statuses, tick and return on rendered frames.
@@ -164,7 +166,8 @@ class BoxPushingEnv(MujocoMacroEnv):
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
                  render_size: tuple[int, int] = (480, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1,
+                 allow_unvalidated_timestep: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every)
@@ -174,6 +177,7 @@ class BoxPushingEnv(MujocoMacroEnv):
         self.grid = self.spec.grid
         self.grid_size = self.grid.n
         self.layout = self.spec.layout
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(build_scene(self.spec).build(physics_timestep=physics_timestep,
                                                           control_period=control_period,
                                                           decision_tick=decision_tick))

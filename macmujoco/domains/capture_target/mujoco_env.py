@@ -165,6 +165,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
         capture_radius: capture (and Move_to_Target arrival) distance in m, 0.3..0.5
             (default 0.354, see the module docstring).
         physics_timestep, control_period, decision_tick: the clocks (s).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: (width, height) px of rendered frames.
         camera: camera of rendered frames, ``"overview"`` (top-down) or ``"perspective"``.
@@ -181,7 +183,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
                  decision_tick: float = 1.0, render_mode: str | None = None,
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1,
+                 allow_unvalidated_timestep: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every)
@@ -197,6 +200,7 @@ class CaptureTargetEnv(MujocoMacroEnv):
                     obs_high=obs_high(actions))
         self._primitive = actions == "primitive"
         world = build_world(n, render_size=self.render_size)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(world.build(physics_timestep=physics_timestep,
                                          control_period=control_period,
                                          decision_tick=decision_tick))

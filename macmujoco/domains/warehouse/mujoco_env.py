@@ -159,6 +159,8 @@ class WarehouseEnv(MujocoMacroEnv):
         actions: ``"macro"`` (the only kind).
         render_mode: None or ``"rgb_array"``.
         physics_timestep, control_period, decision_tick: the clocks (s).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_size: (width, height) of rendered frames (px).
         camera: ``"overview"`` (top-down) or ``"perspective"``.
         overlay: draw agent labels, tick and return (the progress bar is always drawn).
@@ -179,7 +181,8 @@ class WarehouseEnv(MujocoMacroEnv):
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1) -> None:
+                 frame_every: int = 1,
+                 allow_unvalidated_timestep: bool = False) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
@@ -195,6 +198,7 @@ class WarehouseEnv(MujocoMacroEnv):
         self.turtlebot_speed = float(turtlebot_speed)
         self.search_scan = float(search_scan)
         self.arm_speed = float(arm_speed)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(build_scene().build(physics_timestep=physics_timestep,
                                                  control_period=control_period,
                                                  decision_tick=decision_tick))

@@ -1,0 +1,116 @@
+"""Contact artefacts under a random policy: ``python -m eval.bench.contacts``.
+
+Per domain (``--envs``; Box Pushing at ``--grid-size``), ``--episodes`` random-policy
+episodes (seeds 0, 1, ...), checked after every control update's physics:
+
+``tilted``
+    episodes in which a TurtleBot's up axis leaned more than ``--max-tilt`` degrees
+    (30) from the vertical: nothing in these scenes pushes a robot but other robots
+    and the objects it drives into, so such a tilt is an artefact;
+``deep``
+    episodes with a contact deeper than ``--max-depth`` m (0.01) between any two geoms;
+``unstable``
+    episodes that raised :class:`~macmujoco.errors.SimulationInstabilityError`
+    (MuJoCo warnings such as ``mjWARN_BADQACC``, non-finite accelerations);
+
+with the worst tilt (degrees) and depth (m) seen, the ticks run and the CPU seconds.
+``--max-seconds`` stops a domain early (the episodes run are reported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from typing import Any
+
+import macmujoco
+from eval.bench.report import header, print_table, write_json
+from macmujoco.errors import SimulationInstabilityError
+from macmujoco.policies import make_policy
+from macmujoco.policies.episode import run_episode
+
+ENVS = ("BoxPushing-v0", "WarehouseToolDelivery-v0", "CaptureTarget-v0")
+
+
+class _Watch:
+    """A control hook recording the worst TurtleBot tilt (rad) and contact depth (m)."""
+
+    def __init__(self, sim: Any) -> None:
+        self.robots = [r for r in sim.robots.values() if r.kind == "turtlebot"]
+        self.tilt = 0.0
+        self.depth = 0.0
+
+    def __call__(self, sim: Any) -> None:
+        for r in self.robots:
+            t = r.tilt()
+            if t > self.tilt:
+                self.tilt = t
+        d = sim.data
+        n = d.ncon
+        if n:
+            deepest = -float(d.contact.dist[:n].min())
+            if deepest > self.depth:
+                self.depth = deepest
+
+
+def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float = 30.0,
+            max_depth: float = 0.01, max_seconds: float = math.inf) -> dict[str, Any]:
+    """The figures of the module docstring for one domain (tilt in degrees, depth in m)."""
+    kwargs = {"grid_size": grid_size} if env_id == "BoxPushing-v0" else {}
+    env = macmujoco.make(env_id, **kwargs)
+    policy = make_policy("random", env)
+    out = {"env": env_id, **kwargs, "physics_timestep": env.sim.physics_timestep,
+           "episodes": 0, "ticks": 0, "tilted": 0, "deep": 0, "unstable": 0,
+           "worst_tilt_deg": 0.0, "worst_depth_m": 0.0}
+    t0 = time.process_time()
+    for seed in range(episodes):
+        if time.process_time() - t0 > max_seconds:
+            break
+        watch = _Watch(env.sim)
+        env.sim.control_hooks.append(watch)
+        try:
+            out["ticks"] += run_episode(env, policy, seed).ticks
+        except SimulationInstabilityError:
+            out["unstable"] += 1
+        finally:
+            env.sim.control_hooks.remove(watch)
+        tilt = math.degrees(watch.tilt)
+        out["tilted"] += tilt > max_tilt
+        out["deep"] += watch.depth > max_depth
+        out["worst_tilt_deg"] = max(out["worst_tilt_deg"], tilt)
+        out["worst_depth_m"] = max(out["worst_depth_m"], watch.depth)
+        out["episodes"] += 1
+    out["cpu_s"] = time.process_time() - t0
+    env.close()
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m eval.bench.contacts",
+                                description=__doc__.split("\n\n")[0])
+    p.add_argument("--envs", default=",".join(ENVS), help="comma-separated env ids")
+    p.add_argument("--episodes", type=int, default=1000, help="episodes per domain")
+    p.add_argument("--grid-size", type=int, default=6, help="Box Pushing grid size")
+    p.add_argument("--max-tilt", type=float, default=30.0, help="tilt limit (degrees)")
+    p.add_argument("--max-depth", type=float, default=0.01, help="depth limit (m)")
+    p.add_argument("--max-seconds", type=float, default=math.inf,
+                   help="CPU seconds per domain after which no new episode starts")
+    p.add_argument("--json", help="also write the figures to this JSON file")
+    a = p.parse_args(argv)
+    if a.episodes < 1:
+        p.error(f"--episodes={a.episodes} must be >= 1")
+    results: dict[str, Any] = {**header(), "runs": []}
+    for env_id in a.envs.split(","):
+        r = measure(env_id, a.episodes, grid_size=a.grid_size, max_tilt=a.max_tilt,
+                    max_depth=a.max_depth, max_seconds=a.max_seconds)
+        results["runs"].append(r)
+        print_table(r)
+        sys.stdout.flush()
+    write_json(a.json, results)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
