@@ -1,0 +1,22 @@
+"""A small run of ``eval.bench.contacts`` (issue 15): random-policy episodes show no
+tilted robot, no deep contact and no instability."""
+
+from __future__ import annotations
+
+import pytest
+
+from eval.bench.contacts import main, measure
+
+
+@pytest.mark.parametrize("env_id,episodes", [("BoxPushing-v0", 12), ("CaptureTarget-v0", 12),
+                                             ("WarehouseToolDelivery-v0", 2)])
+def test_random_episodes_have_no_contact_artefacts(env_id, episodes):
+    r = measure(env_id, episodes, grid_size=4)
+    assert r["episodes"] == episodes and r["ticks"] > 0
+    assert (r["tilted"], r["deep"], r["unstable"]) == (0, 0, 0), r
+    assert r["worst_tilt_deg"] < 30.0 and r["worst_depth_m"] < 0.01
+
+
+def test_cli_rejects_no_episodes():
+    with pytest.raises(SystemExit):
+        main(["--episodes", "0"])
