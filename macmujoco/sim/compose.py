@@ -7,6 +7,9 @@ lights and two cameras (``overview``: top-down over the whole arena; ``perspecti
 from the south, looking at the centre). Robots and objects are attached under their
 own prefix (``tb0/``, ``tb1/``, ``box0/``, ...) with a free joint. ``build()`` compiles
 to a ``mujoco.MjModel`` and wraps it in a :class:`~macmujoco.sim.simulation.Simulation`.
+Two robots with a bumper (:attr:`~macmujoco.sim.robots.RobotHandle.bumper`, the
+TurtleBots) touch each other only through an explicit ``<pair>`` of their bumper
+spheres; every other contact between their bases is excluded.
 
 Rendering is kept cheap for software OpenGL: no shadows, no reflections, one light.
 Domain scenes can add anything else through ``builder.root`` (a PyMJCF root element).
