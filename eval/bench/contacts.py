@@ -13,7 +13,8 @@ episodes (seeds 0, 1, ...), checked after every control update's physics:
     episodes that raised :class:`~macmujoco.errors.SimulationInstabilityError`
     (MuJoCo warnings such as ``mjWARN_BADQACC``, non-finite accelerations);
 
-with the worst tilt (degrees) and depth (m) seen, the ticks run and the CPU seconds.
+with the worst tilt (degrees) and depth (m) seen, ``deep_seeds`` (seed, depth m and the
+two geoms of each deep episode's deepest contact), the ticks run and the CPU seconds.
 ``--max-seconds`` stops a domain early (the episodes run are reported).
 """
 
@@ -41,6 +42,7 @@ class _Watch:
         self.robots = [r for r in sim.robots.values() if r.kind == "turtlebot"]
         self.tilt = 0.0
         self.depth = 0.0
+        self.pair = ("", "")  # names of the geoms of the deepest contact
 
     def __call__(self, sim: Any) -> None:
         for r in self.robots:
@@ -50,9 +52,11 @@ class _Watch:
         d = sim.data
         n = d.ncon
         if n:
-            deepest = -float(d.contact.dist[:n].min())
+            k = int(d.contact.dist[:n].argmin())
+            deepest = -float(d.contact.dist[k])
             if deepest > self.depth:
                 self.depth = deepest
+                self.pair = tuple(sim.model.geom(int(g)).name for g in d.contact.geom[k])
 
 
 def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float = 30.0,
@@ -63,7 +67,7 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
     policy = make_policy("random", env)
     out = {"env": env_id, **kwargs, "physics_timestep": env.sim.physics_timestep,
            "episodes": 0, "ticks": 0, "tilted": 0, "deep": 0, "unstable": 0,
-           "worst_tilt_deg": 0.0, "worst_depth_m": 0.0}
+           "worst_tilt_deg": 0.0, "worst_depth_m": 0.0, "deep_seeds": []}
     t0 = time.process_time()
     for seed in range(episodes):
         if time.process_time() - t0 > max_seconds:
@@ -78,7 +82,9 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
             env.sim.control_hooks.remove(watch)
         tilt = math.degrees(watch.tilt)
         out["tilted"] += tilt > max_tilt
-        out["deep"] += watch.depth > max_depth
+        if watch.depth > max_depth:
+            out["deep"] += 1
+            out["deep_seeds"].append([seed, round(watch.depth, 4), *watch.pair])
         out["worst_tilt_deg"] = max(out["worst_tilt_deg"], tilt)
         out["worst_depth_m"] = max(out["worst_depth_m"], watch.depth)
         out["episodes"] += 1

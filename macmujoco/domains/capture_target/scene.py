@@ -10,7 +10,8 @@ horizontal slide joints (``target/x``, ``target/y``, whose positions are the puc
 world x, y) with one position servo each (``target/x``, ``target/y``; force-limited to
 :data:`PUCK_FORCE` N, so a robot leaning on it feels a firm but finite obstacle). It
 touches the robots but not the floor. :class:`TargetDriver` moves it one cell per tick
-along a smooth (minimum-jerk) reference.
+along a smooth (minimum-jerk) reference. The robots touch it only through an explicit
+pair of their bumper spheres with the puck's contact sphere (horizontal normals).
 """
 
 from __future__ import annotations
@@ -69,6 +70,12 @@ def target_model(arena_size: float) -> mjcf.RootElement:
     body.add("geom", name="puck", type="cylinder", size=[PUCK_RADIUS, 0.5 * PUCK_HEIGHT],
              pos=[0, 0, z], mass=PUCK_MASS, rgba=[0.85, 0.12, 0.1, 1], condim=3,
              friction=[0.3, 0.005, 0.0001])
+    # the robots touch the puck through this sphere of its radius at its mid-height, paired
+    # with their bumper spheres (build_world): sphere-sphere contacts push along the line
+    # of centres (horizontal), never along a cylinder's axis as the convex collider of
+    # two cylinders (shell and puck) may
+    body.add("geom", name="puck_contact", type="sphere", size=[PUCK_RADIUS], pos=[0, 0, z],
+             mass=0, contype=0, conaffinity=0, group=4)
     # the paper's red cross, drawn on top of the puck (visual only)
     top = PUCK_CLEARANCE + PUCK_HEIGHT + 0.004
     for k, yaw in enumerate((0.25 * math.pi, -0.25 * math.pi)):
@@ -100,6 +107,13 @@ def build_world(grid_size: int, *, render_size: tuple[int, int] = (640, 480)) ->
     world.root.find("material", "floor").texrepeat = [1.0 / CELL] * 2
     world.add_object(TARGET_PREFIX, target_model(size), (0.0, 0.0, 0.0), free=False)
     world.root.contact.add("exclude", body1="world", body2=f"{TARGET_PREFIX}/puck")
+    root = world.root
+    puck = root.find("body", f"{TARGET_PREFIX}/puck")
+    contact = root.find("geom", f"{TARGET_PREFIX}/puck_contact")
+    for prefix in ROBOT_PREFIXES:
+        root.contact.add("exclude", body1=root.find("body", f"{prefix}/base"), body2=puck)
+        root.contact.add("pair", geom1=root.find("geom", f"{prefix}/bumper"), geom2=contact,
+                         condim=3, friction=[0.3, 0.3, 0.005, 0.0001, 0.0001])
     return world
 
 
