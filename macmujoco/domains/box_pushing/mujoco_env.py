@@ -177,10 +177,11 @@ class BoxPushingEnv(MujocoMacroEnv):
         self.grid = self.spec.grid
         self.grid_size = self.grid.n
         self.layout = self.spec.layout
-        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(build_scene(self.spec).build(physics_timestep=physics_timestep,
                                                           control_period=control_period,
                                                           decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         obs_dim = 5 if observation == "paper" else 9

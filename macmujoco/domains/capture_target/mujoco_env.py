@@ -200,10 +200,11 @@ class CaptureTargetEnv(MujocoMacroEnv):
                     obs_high=obs_high(actions))
         self._primitive = actions == "primitive"
         world = build_world(n, render_size=self.render_size)
-        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(world.build(physics_timestep=physics_timestep,
                                          control_period=control_period,
                                          decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.robots = [self.sim.robot(p) for p in ROBOT_PREFIXES]
         self.target = TargetDriver(self.sim)
         # one Stay and one cell-move controller per robot, re-armed by start() for every

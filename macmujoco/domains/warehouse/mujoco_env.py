@@ -198,10 +198,11 @@ class WarehouseEnv(MujocoMacroEnv):
         self.turtlebot_speed = float(turtlebot_speed)
         self.search_scan = float(search_scan)
         self.arm_speed = float(arm_speed)
-        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self._use_simulation(build_scene().build(physics_timestep=physics_timestep,
                                                  control_period=control_period,
                                                  decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.layout = layout()
         self.possible_agents = ["turtlebot_0", "turtlebot_1", "fetch"]
         self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)],
