@@ -17,9 +17,11 @@ Macro-actions (``actions="macro"``), run by controllers at ``control_period``:
   first touches something, so an impact does not shove a box). SUCCEEDED when a box
   reaches the goal area or the robot arrives in the last cell before the boundary;
   FAILED with a -5 penalty on touching the boundary (a push started in that last cell)
-  or when it presses on the big box for 0.5 s while the big box stays still and has not
-  moved since the push began (pushing it alone); FAILED without penalty when it
-  touches the teammate or stalls against anything else. Two robots pushing the big box
+  or when it pushes the big box alone: it presses on the big box while the teammate has
+  not touched it during this push, and the box either stays still for 0.5 s or moves
+  2 cm (should the physics let one robot move it, that is a penalised failure too, not
+  a penalty-free stall); FAILED without penalty when it touches the teammate or stalls
+  against anything else. Two robots pushing the big box
   adjust their speeds to its yaw, which keeps it square.
 * 5 Turn_left, 6 Turn_right: turn in place to the next compass heading; 7 Stay. One
   tick each (a turn takes ~0.8 s; one that is not done at the tick's end is TIMED_OUT).
@@ -34,8 +36,11 @@ When a box reaches the goal every Push ends SUCCEEDED; a teammate's other macro-
 still running at that tick is reported ``running`` (as in the abstract backend).
 
 Whether the big box moves is decided by the physics alone: its sliding friction is 1.5
-times what one robot's wheel motors can push, so one robot stalls against it and two
-side by side move it (tests check both).
+times what one robot's wheel motors can push, and its torsional friction makes turning
+it about a far corner (what an off-centre push tries) as hard as sliding it, so one
+robot stalls against it (box mass or friction down to 0.8x, robot mass 0.8x-1.2x) and
+two side by side move it (box mass up to 1.2x); tests check the corners
+(:mod:`macmujoco.domains.box_pushing.scene`).
 
 Rewards per tick (shared): -0.1; +10 when a small box's centre enters the goal area,
 +100 for the big box (the episode then terminates); -5 per hit. Truncation at
@@ -146,6 +151,8 @@ class BoxPushingEnv(MujocoMacroEnv):
         cell_size: cell side (m), 0.45..1.0.
         physics_timestep, control_period, decision_tick: the clocks (s); defaults
             10 ms / 100 ms / 1 s (:data:`macmujoco.sim.DEFAULT_CLOCKS`).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_size: (width, height) of rendered frames (px).
         camera: ``"overview"`` or ``"perspective"``.
         overlay: draw the macro-actions, statuses, tick and return on rendered frames.
@@ -167,7 +174,8 @@ class BoxPushingEnv(MujocoMacroEnv):
                  decision_tick: float = DEFAULT_CLOCKS["decision_tick"],
                  render_size: tuple[int, int] = (480, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1, randomize: Any = None) -> None:
+                 frame_every: int = 1, randomize: Any = None,
+                 allow_unvalidated_timestep: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
@@ -181,6 +189,8 @@ class BoxPushingEnv(MujocoMacroEnv):
         self._use_simulation(build_scene(self.spec).build(physics_timestep=physics_timestep,
                                                           control_period=control_period,
                                                           decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.possible_agents = ["robot_0", "robot_1"]
         names = MACRO_ACTIONS if actions == "macro" else PRIMITIVE_ACTIONS
         obs_dim = 5 if observation == "paper" else 9

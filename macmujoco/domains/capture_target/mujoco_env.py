@@ -170,6 +170,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
         capture_radius: capture (and Move_to_Target arrival) distance in m, 0.3..0.5
             (default 0.354, see the module docstring).
         physics_timestep, control_period, decision_tick: the clocks (s).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: (width, height) px of rendered frames.
         camera: camera of rendered frames, ``"overview"`` (top-down) or ``"perspective"``.
@@ -186,7 +188,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
                  decision_tick: float = 1.0, render_mode: str | None = None,
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1, randomize: Any = None) -> None:
+                 frame_every: int = 1, randomize: Any = None,
+                 allow_unvalidated_timestep: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
@@ -206,6 +209,8 @@ class CaptureTargetEnv(MujocoMacroEnv):
         self._use_simulation(world.build(physics_timestep=physics_timestep,
                                          control_period=control_period,
                                          decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.robots = [self.sim.robot(p) for p in ROBOT_PREFIXES]
         self.target = TargetDriver(self.sim)
         # one Stay and one cell-move controller per robot, re-armed by start() for every

@@ -175,6 +175,8 @@ class WarehouseEnv(MujocoMacroEnv):
         actions: ``"macro"`` (the only kind).
         render_mode: None or ``"rgb_array"``.
         physics_timestep, control_period, decision_tick: the clocks (s).
+        allow_unvalidated_timestep: run a ``physics_timestep`` outside
+            :attr:`validated_timesteps` with a warning instead of a ValueError.
         render_size: (width, height) of rendered frames (px).
         camera: ``"perspective"`` (default: the room from the south, 58 degrees down,
             :data:`~macmujoco.domains.warehouse.scene.PERSPECTIVE_ELEVATION`) or
@@ -202,7 +204,8 @@ class WarehouseEnv(MujocoMacroEnv):
                  render_size: tuple[int, int] = (640, 480), camera: str = "perspective",
                  overlay: bool = False, inset: bool = True, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1, randomize: Any = None) -> None:
+                 frame_every: int = 1, randomize: Any = None,
+                 allow_unvalidated_timestep: bool = False) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
@@ -226,6 +229,8 @@ class WarehouseEnv(MujocoMacroEnv):
         self._use_simulation(build_scene().build(physics_timestep=physics_timestep,
                                                  control_period=control_period,
                                                  decision_tick=decision_tick))
+        # (after the build, whose clock checks come first)
+        self.check_timestep(physics_timestep, allow_unvalidated_timestep)
         self.layout = layout()
         self.possible_agents = ["turtlebot_0", "turtlebot_1", "fetch"]
         self._setup([list(TURTLEBOT_ACTIONS)] * 2 + [list(FETCH_ACTIONS)],
