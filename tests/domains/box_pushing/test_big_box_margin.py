@@ -35,11 +35,11 @@ def _place(env, robots: tuple[int, ...], at_waypoint: bool) -> tuple[float, floa
     """Robots below the big box's halves (robot k at half k, or robot 0 at the left
     half), touching it or at its Move_to waypoint; the other robot out of the way."""
     sim, world = env.sim, env.world
-    x0, y0, yaw0 = world.big_box_pose()
+    x0, y0, yaw0 = world.box_pose(2)
     depth = env.spec.big_box_size[1]
     for k, i in enumerate(robots):
         x = x0 + (k - 0.5) * env.grid.cell
-        y = world.waypoint(2 + k)[1] if at_waypoint else y0 - depth / 2 - 0.1765
+        y = world.waypoint(2 + k, i)[1] if at_waypoint else y0 - depth / 2 - 0.1765
         sim.set_robot_pose(f"tb{i}", x, y, 0.5 * math.pi)
     if len(robots) == 1:
         sim.set_robot_pose("tb1", 0.3, 0.3, 0.0)
@@ -47,7 +47,7 @@ def _place(env, robots: tuple[int, ...], at_waypoint: bool) -> tuple[float, floa
 
 
 def _moved(env, start: tuple[float, float, float]) -> tuple[float, float]:
-    x, y, yaw = env.world.big_box_pose()
+    x, y, yaw = env.world.box_pose(2)
     return math.hypot(x - start[0], y - start[1]), math.degrees(abs(yaw - start[2]))
 
 
