@@ -8,9 +8,11 @@
 # hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
 # traces from the recurrent state stored while acting (trace_state stored), replay in
 # ticks.
-# Measured from scratch (learning_mujoco6_cen.json, 3 seeds, 2 at a time on 2 shared
-# cores): seeds 0 and 2 first reach 90% of the physics optimum (65.60) at episodes 580
-# and 530 (111 s, 98 s wall); seed 1 not in 1200 episodes (a small box, 14.10).
+# Measured from scratch after issue 15's physics changes (docs/results/README.md,
+# learning_mujoco6_cen_k{1,2}.json, 3 seeds each, alone on 2 cores): num_envs 1, seed 0
+# reaches 90% of the physics optimum (65.60) at episode 310 (60 s), seeds 1 and 2 not in
+# 1200 episodes (a small box, 14.10); num_envs 2, seeds 0 and 2 at episodes 610 and 590
+# (74 s, 76 s), seed 1 not in 1200.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
