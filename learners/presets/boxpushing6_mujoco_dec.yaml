@@ -6,11 +6,10 @@
 # hysteresis in the reference form max(h*delta, delta)^2 (negative TD errors weigh h^2),
 # traces from the recurrent state stored while acting (trace_state stored), replay in
 # ticks.
-# Measured from scratch (learning_mujoco6_dec.json, 3 seeds, 2 at a time on 2 shared
-# cores): seeds 0 and 1 first reach 90% of the physics optimum (65.60) at episodes 1780
-# and 1920 (934 s, 912 s wall) and hold it in 90% and 20% of the next 10 evaluations;
-# seed 2 does not in 6000 episodes (best 6.75). With the former learner (hysteresis
-# h * delta^2, zero-state traces) no seed had reached it at this tick.
+# Measured from scratch after issue 15's physics changes (learning_mujoco6_dec.json, 3
+# seeds, 2 at a time on 2 cores): seed 2 first reaches 90% of the physics optimum
+# (65.60) at episode 2130 (491 s) and holds it in 50% of the next 10 evaluations; seeds 0
+# and 1 do not in 4000 episodes (best 14.95, 14.10: small boxes).
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
