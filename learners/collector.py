@@ -5,12 +5,14 @@ worker holds its own environment (a :class:`macmujoco.envs.vector.VectorMacroEnv
 the in-process :class:`~macmujoco.envs.vector.SequentialVectorEnv` of one world) and an
 acting copy of the learner (same algorithm and networks, on the CPU, with a replay of
 one episode that is never filled). The trainer (:mod:`learners.train`, ``num_envs`` K >
-1) runs the run in *rounds* of K consecutive training episodes:
+1) runs the run in *rounds* of consecutive training episodes (``round_episodes``,
+default K):
 
 1. :meth:`Collector.collect` ships the learner's online weights (CPU arrays,
    :meth:`learners.base.Learner.acting_weights`) and the round's episodes to the
-   workers (episode ``i`` of the round to worker ``i % K``); every worker runs its
-   episodes with those weights, the round's start weights;
+   workers (one job at a time to whichever worker is free; a round holds
+   ``round_episodes`` episodes, by default K); every worker runs its episodes with
+   those weights, the round's start weights;
 2. each episode ``e`` resets its env from ``derive_seed(seed, TRAIN_STREAM, e)`` (as the
    in-process loop does) and draws its exploration from its own stream
    ``derive_seed(seed, COLLECT_STREAM, e)``, so it does not depend on which worker ran
@@ -331,15 +333,23 @@ class Collector:
 
     def collect(self, weights: dict[str, np.ndarray], jobs: Sequence[Job]
                 ) -> list[CollectedEpisode]:
-        """Run ``jobs`` (one round) with ``weights``, job ``i`` on worker ``i % K``;
-        the episodes in episode order."""
-        K = self.num_workers
-        for k in range(K):
-            if jobs[k::K]:
-                self.submit(k, weights, jobs[k::K])
+        """Run ``jobs`` (one round) with ``weights``; the episodes in episode order.
+
+        Jobs go one at a time to whichever worker is free (the first K in order, then
+        each next job to the worker that finished first), so a round of more jobs than
+        workers keeps both busy even when episodes differ in length. Which worker ran an
+        episode does not change it (its seeds are its own), so the round's result does
+        not depend on that timing."""
+        todo = list(jobs)
+        for k in range(self.num_workers):
+            if todo:
+                self.submit(k, weights, [todo.pop(0)])
         got: list[CollectedEpisode] = []
         while any(w is not None for w in self._work):
-            got.extend(self.wait_any()[1])
+            k, done = self.wait_any()
+            got.extend(done)
+            if todo:
+                self.submit(k, weights, [todo.pop(0)])
         got.sort(key=lambda ep: ep.episode)
         want = sorted(j.episode for j in jobs)
         if [ep.episode for ep in got] != want:  # pragma: no cover - a protocol bug

@@ -142,6 +142,11 @@ class Config:
     #: "async": each worker's next episode with the weights of the moment, the learner
     #: consuming episodes as they arrive (faster; not reproducible).
     collect_mode: str = "sync"
+    #: episodes per synchronous round (all acting with the round's start weights, each
+    #: handed to whichever worker is free); 0 = num_envs. More than num_envs keeps the
+    #: workers busy when episodes differ in length, at the price of staler weights
+    #: (another value is another run).
+    round_episodes: int = 0
     #: backend of the final greedy video (``final.mp4``); None = the training backend.
     video_backend: str | None = None
     #: start from the network weights (online and target; not the optimiser, replay or
@@ -176,8 +181,15 @@ class Config:
                      "head_size", "torch_threads", "num_envs"):
             _at_least(name, getattr(self, name), 1)
         for name in ("seed", "trace_len", "burn_in", "eps_decay_episodes",
-                     "eps_hold_episodes", "checkpoint_every"):
+                     "eps_hold_episodes", "checkpoint_every", "round_episodes"):
             _at_least(name, getattr(self, name), 0)
+        if self.round_episodes and (self.num_envs == 1 or self.collect_mode != "sync"):
+            raise ValueError(f"round_episodes={self.round_episodes} is for synchronous "
+                             f"collection with num_envs > 1 (got num_envs={self.num_envs}, "
+                             f"collect_mode={self.collect_mode!r}); 0 = num_envs")
+        if 0 < self.round_episodes < self.num_envs:
+            raise ValueError(f"round_episodes={self.round_episodes} must be 0 or >= "
+                             f"num_envs={self.num_envs}")
         if self.grid_size is not None:
             _at_least("grid_size", self.grid_size, 1)
         if self.horizon is not None:

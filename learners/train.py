@@ -29,8 +29,8 @@ Loop (ticks are decision steps, counted over the whole run):
   ``state_dict()`` (networks, targets, optimisers, its RNGs, replay), the global RNG
   states, the counters and all metric rows. Checkpoints do not change the trajectory.
 
-With ``num_envs`` K > 1 the episodes are collected by K worker processes in rounds of K
-episodes acting with the round's start weights (:mod:`learners.collector`); the
+With ``num_envs`` K > 1 the episodes are collected by K worker processes in rounds of
+``round_episodes`` (default K) episodes acting with the round's start weights (:mod:`learners.collector`); the
 learner then records them in episode order, with the same updates per tick collected,
 evaluations and checkpoints (these at round ends). K = 1 is the in-process loop above.
 The learner runs on ``device`` (``cpu``, ``cuda``, ``auto``); acting in workers on the CPU.
@@ -499,11 +499,13 @@ class Trainer:
 
     def _train_rounds(self, log: Callable[..., None], stop_after: int | None,
                       until: Callable[[Trainer], bool] | None) -> bool:
-        """Rounds of ``num_envs`` episodes collected by worker processes (see
+        """Rounds of ``round_episodes`` (default ``num_envs``) episodes collected by
+        worker processes (see
         :mod:`learners.collector`); True when stopped early. A stop (``stop_after``,
         ``until``) drops the rest of its round, as a kill would. A worker failure
         raises :class:`CollectorError` after checkpointing the last completed round."""
         cfg, K = self.cfg, self.cfg.num_envs
+        R = cfg.round_episodes or K  # episodes per round
         start_episode = self.episode
         collector = Collector(cfg, K, self._env_factory)
         try:
@@ -511,7 +513,7 @@ class Trainer:
                 if stop_after is not None and self.episode - start_episode >= stop_after:
                     return True
                 t0 = time.perf_counter()
-                first, last = self.episode, min(self.episode + K, cfg.episodes)
+                first, last = self.episode, min(self.episode + R, cfg.episodes)
                 jobs = [self._job(e) for e in range(first, last)]
                 try:
                     episodes = collector.collect(self.learner.acting_weights(), jobs)

@@ -77,6 +77,20 @@ def test_parallel_run_learns_from_every_tick(par_run):
     assert sum(bool(r["eval_return"]) for r in rows) == 3
 
 
+def test_rounds_larger_than_the_workers_are_reproducible_and_another_run(par_run, tmp_path):
+    """round_episodes 4 with 2 workers: jobs go to whichever worker is free, yet the same
+    config gives the same run twice; the rounds act with other weights than rounds of 2
+    (checkpoints at round ends: 8, then the end), so it is another run."""
+    cfg = PAR.replace(round_episodes=4)
+    a, b = train(cfg, tmp_path / "a"), train(cfg, tmp_path / "b")
+    rows_a, rows_b = read_rows(a.run_dir), read_rows(b.run_dir)
+    assert [int(r["episode"]) for r in rows_a] == list(range(1, 11))
+    assert without_wall_time(rows_a) == without_wall_time(rows_b)
+    assert_same_state(final_state(a.run_dir)["learner"], final_state(b.run_dir)["learner"])
+    assert [e for e, _ in ckpt.list_checkpoints(a.run_dir)] == [8, 10]
+    assert without_wall_time(rows_a) != without_wall_time(read_rows(par_run))
+
+
 def _ticks(ep: CollectedEpisode) -> list:
     """A collected episode as comparable bytes (arrays by value)."""
     out = []
@@ -223,10 +237,19 @@ def test_first_wall_time_checkpoint_comes_within_a_minute(tmp_path):
     ("device", "tpu", "device='tpu' is not allowed; choose one of \\['cpu', 'cuda', 'auto'\\]"),
     ("checkpoint_minutes", -1.0, "checkpoint_minutes=-1.0 must be >= 0"),
     ("collect_mode", "fast", "collect_mode='fast' is not allowed; choose one of"),
+    ("round_episodes", -1, "round_episodes=-1 must be >= 0"),
+    ("round_episodes", 4, "round_episodes=4 is for synchronous collection with num_envs > 1"),
 ])
 def test_bad_values_name_the_field(field, value, match):
     with pytest.raises(ValueError, match=match):
         TINY.replace(**{field: value})
+
+
+def test_a_round_smaller_than_the_workers_and_async_rounds_are_refused():
+    with pytest.raises(ValueError, match="round_episodes=2 must be 0 or >= num_envs=3"):
+        TINY.replace(num_envs=3, round_episodes=2)
+    with pytest.raises(ValueError, match="collect_mode='async'"):
+        TINY.replace(num_envs=2, collect_mode="async", round_episodes=4)
 
 
 def test_device_cpu_auto_and_a_missing_gpu(tmp_path, monkeypatch):

@@ -89,9 +89,12 @@ def _jobs(cfg: Config, episodes: range, epsilon: float) -> list[Job]:
                 derive_seed(cfg.seed, COLLECT_STREAM, e), epsilon) for e in episodes]
 
 
-def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[str, Any]:
+def measure(cfg: Config, workers: int, epsilon: float, episodes: int,
+            round_episodes: int = 0) -> dict[str, Any]:
     """Collect ``episodes`` training episodes with ``workers`` processes (1 = in-process)
-    after one untimed warm-up round; ticks per second and memory."""
+    after one untimed warm-up round, in rounds of ``round_episodes`` (0 = ``workers``,
+    the trainer's default); ticks per second and memory."""
+    per_round = round_episodes or workers
     env = make_env(cfg)
     learner = make_learner(cfg, EnvSpec.from_env(env))
     load_before = os.getloadavg()
@@ -114,7 +117,7 @@ def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[st
             w0 = [cpu_seconds(pid) for pid in collector.pids]
             e = workers
             while e < workers + episodes:
-                last = min(e + workers, workers + episodes)
+                last = min(e + per_round, workers + episodes)
                 for ep in collector.collect(learner.acting_weights(),
                                             _jobs(cfg, range(e, last), epsilon)):
                     record_collected(learner, ep)
@@ -124,7 +127,8 @@ def measure(cfg: Config, workers: int, epsilon: float, episodes: int) -> dict[st
             cpu_workers = [round(cpu_seconds(pid) - c, 3)
                            for pid, c in zip(collector.pids, w0)]
             worker_mem = [memory_mib(pid) for pid in collector.pids]
-    return {"workers": workers, "epsilon": epsilon, "episodes": episodes, "ticks": ticks,
+    return {"workers": workers, "round_episodes": per_round if workers > 1 else None,
+            "epsilon": epsilon, "episodes": episodes, "ticks": ticks,
             "seconds": round(seconds, 3), "ticks_per_s": round(ticks / seconds, 2),
             "cpu_s_main": round(cpu_main, 3), "cpu_s_workers": cpu_workers,
             # the wall time without other jobs on the cores: the main process's work
@@ -144,10 +148,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--workers", default="1,2", help="values of K, e.g. 1,2 (default)")
     p.add_argument("--policies", default="random,learned",
                    help=f"comma-separated, of {list(POLICIES)}")
+    p.add_argument("--round-episodes", type=int, default=0, metavar="R",
+                   help="episodes per synchronous round for K > 1 (config round_episodes; "
+                        "default 0 = K)")
     p.add_argument("--json", metavar="PATH", help="write the report as JSON")
     args = p.parse_args(argv)
     if args.episodes < 1:
         raise SystemExit(f"--episodes {args.episodes} must be >= 1")
+    if args.round_episodes < 0:
+        raise SystemExit(f"--round-episodes {args.round_episodes} must be >= 0")
     try:
         ks = [int(k) for k in args.workers.split(",")]
     except ValueError:
@@ -165,13 +174,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "grid_size": cfg.grid_size, "horizon": cfg.horizon, "algo": cfg.algo,
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version(), "torch": torch.__version__},
-        "goal_ratio": GOAL_RATIO, "results": [], "ratio": {},
+        "goal_ratio": GOAL_RATIO, "round_episodes": args.round_episodes,
+        "results": [], "ratio": {},
         "ratio_uncontended": {}}
     t0 = time.perf_counter()
     for policy in policies:
         by_k, by_unc = {}, {}
         for k in ks:
-            r = {"policy": policy, **measure(cfg, k, POLICIES[policy], args.episodes)}
+            r = {"policy": policy, **measure(cfg, k, POLICIES[policy], args.episodes,
+                                             args.round_episodes)}
             report["results"].append(r)
             by_k[k] = r["ticks_per_s"]
             by_unc[k] = r["ticks_per_s_uncontended"]
