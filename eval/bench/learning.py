@@ -94,7 +94,8 @@ def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
     """The config of a learning run: ``algo``'s preset for ``backend`` (PRESETS on
     abstract, MUJOCO_PRESETS on mujoco) or the named ``preset``, then the trace rule
     ``traces`` (:data:`TRACE_RULES`), then ``overrides`` (``key=value``), then
-    ``backend``, ``grid`` and ``algo``."""
+    ``backend``, ``grid`` (only where the preset's domain has a grid: ``grid_size`` not
+    null; the Warehouse keeps its layout) and ``algo``."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {list(BACKENDS)}")
     if algo not in PRESETS:
@@ -104,8 +105,10 @@ def learning_config(algo: str, backend: str, grid: int, overrides: list[str],
     if preset is None:
         preset = PRESETS[algo] if backend == "abstract" else MUJOCO_PRESETS[algo]
     overrides = [*TRACE_RULES[traces], *overrides]
-    return Config.from_yaml(preset, overrides).replace(backend=backend, grid_size=grid,
-                                                       algo=algo)
+    cfg = Config.from_yaml(preset, overrides)
+    if cfg.grid_size is None:  # a domain without a grid (the Warehouse): its own layout
+        return cfg.replace(backend=backend, algo=algo)
+    return cfg.replace(backend=backend, grid_size=grid, algo=algo)
 
 
 # -------------------------------------------------------------- learning loop
@@ -416,7 +419,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--seeds", type=int, default=3, help="seeds per learner (learning runs)")
     p.add_argument("--episodes", type=int, default=2000, help="episode budget per run")
     p.add_argument("--max-seconds", type=float, default=600.0, help="wall budget per run")
-    p.add_argument("--grid", type=int, default=10, help="Box Pushing grid size")
+    p.add_argument("--grid", type=int, default=10,
+                   help="grid size of grid domains (Box Pushing); ignored where the "
+                        "preset's domain has none (the Warehouse)")
     p.add_argument("--target", type=float, default=0.95, help="fraction of the optimum")
     p.add_argument("--algos", default="dec-hddrqn,cen-ddrqn,dec-hdrqn",
                    help=f"comma-separated, from {sorted(PRESETS)}")
