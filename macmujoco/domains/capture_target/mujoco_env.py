@@ -62,9 +62,10 @@ them all), and why:
   TurtleBot (0.356 m across) fills most of a 0.5 m cell, so three bodies cannot share
   one. The default radius is that of the disc circumscribing the target's cell (every
   point of the cell is inside it): a robot centre can come to 0.258 m of the puck's
-  centre (contact), and two robots both within 0.354 m fit side by side when they are
-  at least about 60 degrees apart around the puck, while a robot on the centre of a
-  neighbouring cell (0.5 m away) does not count.
+  centre (touching; the sphere pair pushes back from 15 mm before that,
+  ``PUCK_CONTACT_MARGIN``), and two robots both within 0.354 m fit side by side when
+  they are at least about 60 degrees apart around the puck, while a robot on the centre
+  of a neighbouring cell (0.5 m away) does not count.
 * Motion takes time: robots accelerate, turn and brake, so a primitive move that needs a
   turn may finish after its tick, and Move_to_Target covers up to 1.2 cells per tick
   (0.6 m/s cruise).

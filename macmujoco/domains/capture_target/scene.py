@@ -36,6 +36,12 @@ PUCK_MASS = 1.0
 #: position servo of the puck: stiffness (N/m), force limit (N); damping is critical
 PUCK_KP = 300.0
 PUCK_FORCE = 40.0
+#: contact margin (m) of the robot-puck sphere pairs: the contact is active from this
+#: distance before the spheres touch, so a robot and the puck closing at up to ~1.8 m/s
+#: (robot cruise plus the puck's minimum-jerk peak, 18 mm per 10 ms physics step) are
+#: slowed before they overlap; without it such a touch overlapped 11-12 mm in the first
+#: step (3 of 1000 random episodes)
+PUCK_CONTACT_MARGIN = 0.015
 #: a target move takes this fraction of the decision tick, then the puck holds still
 MOVE_FRACTION = 0.8
 #: robot prefixes in the scene, in agent order
@@ -113,7 +119,8 @@ def build_world(grid_size: int, *, render_size: tuple[int, int] = (640, 480)) ->
     for prefix in ROBOT_PREFIXES:
         root.contact.add("exclude", body1=root.find("body", f"{prefix}/base"), body2=puck)
         root.contact.add("pair", geom1=root.find("geom", f"{prefix}/bumper"), geom2=contact,
-                         condim=3, friction=[0.3, 0.3, 0.005, 0.0001, 0.0001])
+                         condim=3, friction=[0.3, 0.3, 0.005, 0.0001, 0.0001],
+                         margin=PUCK_CONTACT_MARGIN)
     return world
 
 
