@@ -597,6 +597,18 @@ def test_learning_benchmark_backend_presets_and_hold(tmp_path):
     assert (tmp_path / "runs" / "cen-ddrqn_s0" / "metrics.csv").is_file()
     assert full["episodes"] == 10 and full["last_eval"] == run["last_eval"]
     assert full["hold"]["episodes"] == 20 and full["hold"]["evaluations"] == 1
+    # --seed-list runs exactly those seeds (e.g. rerunning two of three)
+    main(["--learning-only", "--grid", "4", "--algos", "cen-ddrqn", "--seed-list", "2,0",
+          "--episodes", "10", "--target=-1e9", "--set", "batch_size=2", "--json", str(out)])
+    listed = json.loads(out.read_text())["learning"]
+    assert listed["seeds"] == [2, 0]
+    assert [r["seed"] for r in listed["cen-ddrqn"]["runs"]] == [2, 0]
+    for bad in ("0,0", "-1", "a,b", ""):
+        with pytest.raises(SystemExit):
+            main(["--learning-only", "--seed-list", bad])
+    # a preset of a domain without a grid keeps its layout (--grid is for grid domains)
+    wh = learning_config("cen-ddrqn", "mujoco", 6, ["num_envs=2"], "warehouse_mujoco_cen")
+    assert (wh.env, wh.grid_size, wh.num_envs) == ("WarehouseToolDelivery-v0", None, 2)
 
 
 # -------------------------------------------- acting and training see the same Q

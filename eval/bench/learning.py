@@ -416,7 +416,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                         "--resume DIR --episodes N)")
     p.add_argument("--workers", type=int, default=1,
                    help="learning runs in parallel processes (one torch thread each)")
-    p.add_argument("--seeds", type=int, default=3, help="seeds per learner (learning runs)")
+    p.add_argument("--seeds", type=int, default=3,
+                   help="seeds per learner (learning runs): 0 .. SEEDS-1")
+    p.add_argument("--seed-list", type=parse_seed_list, metavar="S,S,...",
+                   help="exactly these seeds instead of --seeds (e.g. 0,2: rerun two seeds)")
     p.add_argument("--episodes", type=int, default=2000, help="episode budget per run")
     p.add_argument("--max-seconds", type=float, default=600.0, help="wall budget per run")
     p.add_argument("--grid", type=int, default=10,
@@ -503,11 +506,13 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                            "runs_dir": None if args.runs_dir is None else str(args.runs_dir),
                            "from_runs": args.from_runs, "init_from": args.init_from,
                            "preset": args.preset, "traces": args.traces,
+                           "seeds": run_seeds(args),
                            "overrides": [*TRACE_RULES[args.traces], *args.set]}
     bases = {a: learning_config(a, args.backend, args.grid, list(args.set), args.preset,
                                 args.traces) for a in algos}
     optima = {a: optimal_for_config(bases[a]) for a in algos}
-    tasks = [(a, seed) for a in algos for seed in range(args.seeds)]
+    seeds = run_seeds(args)
+    tasks = [(a, seed) for a in algos for seed in seeds]
     results: dict[tuple[str, int], dict[str, Any]] = {}
 
     def config(algo: str, seed: int) -> Config:
@@ -535,9 +540,9 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                 results[key] = results[key].result()
                 _print_run(key[0], results[key])
     for algo in algos:
-        runs = [results[(algo, seed)] for seed in range(args.seeds)]
+        runs = [results[(algo, seed)] for seed in seeds]
         if args.init_from:
-            for seed, r in enumerate(runs):
+            for seed, r in zip(seeds, runs):
                 r["init_from"] = args.init_from.format(algo=algo, seed=seed)
         reached = [r for r in runs if r["reached"]]
         preset = args.preset or (PRESETS[algo] if args.backend == "abstract"
@@ -548,6 +553,25 @@ def _learning(args: argparse.Namespace, algos: list[str]) -> dict[str, Any]:
                      "median_episodes": median_of_reached([r["episodes"] for r in reached], len(runs)),
                      "median_seconds": median_of_reached([r["seconds"] for r in reached], len(runs))}
     return out
+
+
+def run_seeds(args: argparse.Namespace) -> list[int]:
+    """The seeds of the learning runs: ``--seed-list`` where given, else ``0 ..
+    --seeds - 1``."""
+    return list(args.seed_list) if args.seed_list else list(range(args.seeds))
+
+
+def parse_seed_list(text: str) -> list[int]:
+    """``"0,2"`` -> ``[0, 2]``: distinct seeds >= 0 (argparse type)."""
+    try:
+        seeds = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of integer seeds, e.g. 0,2") from None
+    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give distinct seeds >= 0, comma-separated, e.g. 0,2")
+    return seeds
 
 
 def _print_run(algo: str, r: dict[str, Any]) -> None:

@@ -2,8 +2,9 @@
 
 Where issue 15's speed goal (twice today's raw physics) could come from, measured rather
 than guessed. Per variant of the MuJoCo options (:data:`VARIANTS`: the solver's
-tolerance, iteration caps, solver type, friction cone, Jacobian layout, and a larger
-physics timestep), on ``--env`` (Box Pushing at ``--grid-size``, default 10):
+tolerance, iteration caps, solver type, the friction cone (the scenes use elliptic
+cones with ``impratio`` 10 so that static friction holds), Jacobian layout, and a
+larger physics timestep), on ``--env`` (Box Pushing at ``--grid-size``, default 10):
 
 ``ticks_per_s``, ``raw_ticks_per_s``, ``ratio_to_raw``
     the env's decision ticks per CPU second under its scripted reference policy and the
@@ -49,7 +50,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "iterations_20": {"iterations": 20, "ls_iterations": 10},
     "solver_cg": {"solver": mujoco.mjtSolver.mjSOL_CG},
     "solver_pgs": {"solver": mujoco.mjtSolver.mjSOL_PGS},
-    "cone_elliptic": {"cone": mujoco.mjtCone.mjCONE_ELLIPTIC},
+    "cone_pyramidal": {"cone": mujoco.mjtCone.mjCONE_PYRAMIDAL},
+    "impratio_1": {"impratio": 1.0},
     "jacobian_dense": {"jacobian": mujoco.mjtJacobian.mjJAC_DENSE},
     "jacobian_sparse": {"jacobian": mujoco.mjtJacobian.mjJAC_SPARSE},
     "timestep_0.02": {"physics_timestep": 0.02},
