@@ -10,8 +10,9 @@ episodes (seeds 0, 1, ...), checked after every control update's physics:
 ``deep``
     episodes with a contact deeper than ``--max-depth`` m (0.01) between any two geoms;
 ``unstable``
-    episodes that raised :class:`~macmujoco.errors.SimulationInstabilityError`
-    (MuJoCo warnings such as ``mjWARN_BADQACC``, non-finite accelerations);
+    episodes with a :class:`~macmujoco.errors.SimulationInstabilityError` (MuJoCo
+    warnings such as ``mjWARN_BADQACC``, non-finite accelerations), which the env ends
+    truncated with ``infos[agent]["unstable"]``;
 
 with the worst tilt (degrees) and depth (m) seen, ``deep_seeds`` (seed, depth m and the
 two geoms of each deep episode's deepest contact), the ticks run and the CPU seconds.
@@ -24,6 +25,7 @@ import argparse
 import math
 import sys
 import time
+import warnings
 from typing import Any
 
 import macmujoco
@@ -74,12 +76,20 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
             break
         watch = _Watch(env.sim)
         env.sim.control_hooks.append(watch)
+        unstable: list[str] = []
+
+        def note(_result: Any, infos: dict, unstable: list[str] = unstable) -> None:
+            unstable.extend(i["unstable"] for i in infos.values() if "unstable" in i)
+
         try:
-            out["ticks"] += run_episode(env, policy, seed).ticks
-        except SimulationInstabilityError:
-            out["unstable"] += 1
+            with warnings.catch_warnings():  # counted here, not printed per episode
+                warnings.simplefilter("ignore", RuntimeWarning)
+                out["ticks"] += run_episode(env, policy, seed, on_step=note).ticks
+        except SimulationInstabilityError:  # pragma: no cover - the env ends such ticks
+            unstable.append("raised")
         finally:
             env.sim.control_hooks.remove(watch)
+        out["unstable"] += bool(unstable)
         tilt = math.degrees(watch.tilt)
         out["tilted"] += tilt > max_tilt
         if watch.depth > max_depth:

@@ -1,7 +1,9 @@
 # Cen-DDRQN (conditional) on the MuJoCo Warehouse (physics backend): warehouse_cen's settings with a
 # schedule that fits physics speed: 1600 episodes, epsilon 1.0 -> 0.1 over 800 episodes.
-# Its earlier figures (14/5-value observations, old learners) were deleted; not
-# re-measured yet (about 30 minutes per seed on 2 shared cores).
+# Measured (docs/results/README.md, learning_warehouse_mujoco_cen_k{1,2}.json): 90% of
+# the scripted physics return (254) in 3 of 3 seeds, at episodes 1080 / 730 / 550 (1269 /
+# 881 / 673 s wall) with the in-process loop, 800 / 910 / 560 (583 / 637 / 403 s) with
+# --num-envs 2, each run alone on the idle 2-core machine.
 # Issue 13: hysteresis in the reference form max(h*delta, delta)^2; whole episodes
 # (trace_len 0): every trace starts at its episode's start, as acting does.
 env: WarehouseToolDelivery-v0

@@ -30,6 +30,18 @@ every choice fails at once), and the episode goes on (the team may still finish
 without it; rewards and horizon unchanged). A robot that rights itself or is put back
 inside acts again. A lost grasp ends only that macro-action; the tool lies where it fell.
 
+Instability (every MuJoCo env): a tick whose physics raises
+:class:`~macmujoco.errors.SimulationInstabilityError` (a MuJoCo warning or non-finite
+state; about 1 in 1000 random-policy Warehouse episodes, when a dropped tool hits the
+floor) does not escape ``step``: the simulation is put back to the state at the tick's
+start (so ``render`` and ``state()`` stay finite), every running macro-action ends
+FAILED with ``mac_reason`` ``"simulation unstable: ..."``, and the episode ends
+truncated (reward 0, every agent truncated, not terminated; the observations those of
+the tick's start) with ``infos[agent]["unstable"]`` holding the error's message, and a
+``RuntimeWarning``. This changes the returns of those episodes only (the alternative, the
+error, stopped a training run, and a bitwise-reproducible ``--resume`` met it again);
+every other episode is bitwise unchanged.
+
 Domain randomisation (every MuJoCo env): ``randomize=`` (off by default) takes the named
 ranges of :mod:`macmujoco.sim.randomize` (``"default"``: +-20% masses, friction and
 actuator strength, small sensor noise and start-pose jitter; or e.g.
@@ -44,6 +56,7 @@ never touched: episodes are bitwise those of an env without the option.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -51,8 +64,11 @@ import numpy as np
 
 from macmujoco.checks import check_choice, check_int_range
 from macmujoco.envs.base import MacroEnv
+from macmujoco.errors import SimulationInstabilityError
 from macmujoco.render.overlay import agent_labels, draw_overlay
 from macmujoco.sim.randomize import Randomization, Randomizer, parse_randomization
+from macmujoco.sim.simulation import SimState
+from macmujoco.status import Status
 
 #: mixed into the episode's seed for the randomisation's generator (a stream of its own)
 _RANDOMIZE_STREAM = 0x52414E44
@@ -123,7 +139,6 @@ class MujocoMacroEnv(MacroEnv):
                f"anyway")
         if not allow_unvalidated:
             raise ValueError(msg)
-        import warnings
         warnings.warn(msg, UserWarning, stacklevel=3)
 
     def _use_simulation(self, sim: Simulation) -> Simulation:
@@ -159,7 +174,29 @@ class MujocoMacroEnv(MacroEnv):
 
     def step(self, actions: dict[str, int]):
         self._frame_count = 0  # frame_every counts the control updates of each tick
-        return super().step(actions)
+        start = self.sim.get_state()
+        try:
+            return super().step(actions)
+        except SimulationInstabilityError as exc:
+            return self._end_unstable(start, exc)
+
+    def _end_unstable(self, start: SimState, exc: SimulationInstabilityError):
+        """End the episode truncated after an unstable tick (see the module docstring)."""
+        self.sim.set_state(start)
+        message = str(exc)
+        warnings.warn(f"{type(self).__name__}: {message}; the episode ends truncated",
+                      RuntimeWarning, stacklevel=3)
+        agents = list(self.possible_agents)
+        for i in range(self.n_agents):
+            self._report(i, Status.FAILED, f"simulation unstable: {message}")
+        self.tick += 1
+        self._over = True
+        self.agents = []
+        infos = self._infos()
+        for info in infos.values():
+            info["unstable"] = message
+        return (dict(zip(agents, self._obs)), dict.fromkeys(agents, 0.0),
+                dict.fromkeys(agents, False), dict.fromkeys(agents, True), infos)
 
     def _frame_hook(self, sim: Simulation) -> None:
         self._frame_count += 1
