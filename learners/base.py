@@ -17,8 +17,8 @@ replay), ``train_step(hysteresis)`` (one gradient update, or None while the repl
 too small), ``sync_target()``, and ``state_dict()`` / ``load_state_dict()`` (networks,
 targets, optimisers, RNG states and replay: resume is exact).
 
-Recurrent state of a training trace (``cfg.trace_state``; acting and evaluation always
-carry the state through the whole episode from zero):
+Recurrent state of a training trace (``cfg.trace_state``; acting and evaluation carry
+the state through the whole episode from zero, except under ``"memoryless"``):
 
 * whole episodes (``trace_len=0``): every sequence starts at its episode's start from
   the zero state, exactly as acting does;
@@ -28,7 +28,12 @@ carry the state through the whole episode from zero):
   target network starts from the same state. ``burn_in`` K > 0 runs the first K
   decision points of each sequence only to refresh that state (no loss, no gradient);
 * ``"zero"``: the reference's rule, a trace starts from the zero state wherever it
-  lies in its episode (training then sees states acting never has).
+  lies in its episode (training then sees states acting never has);
+* ``"memoryless"``: every decision's Q-values come from the zero state and that
+  decision's macro-observation alone, when acting, evaluating and training (each
+  squeezed step is run as a sequence of one). This is the rule of the reference's
+  exploration rollouts (DOMAINS.md: they reset the recurrent state at every decision)
+  made consistent: the policy is reactive, and training computes the acting Q-values.
 
 Notes on this implementation
 ----------------------------
@@ -132,6 +137,8 @@ class Learner(abc.ABC):
         #: the replay keeps the acting recurrent states (traces shorter than episodes
         #: under the "stored" rule); else every trace starts from the zero state.
         self.stores_state = self.trace_len > 0 and self.trace_state == "stored"
+        #: every decision from the zero state (acting and training).
+        self.memoryless = self.trace_state == "memoryless"
         act_seed, replay_seed, init_seed = np.random.SeedSequence(int(cfg.seed)).generate_state(3)
         self.rng = np.random.default_rng(int(act_seed))
         self.replay = EpisodeReplay(list(spec.obs_dims), list(spec.n_actions),
@@ -422,15 +429,25 @@ def join_state(h: Any, size: int) -> np.ndarray:
     return torch.cat([p.reshape(-1) for p in parts]).cpu().numpy()
 
 
-def unroll(net: torch.nn.Module, x: torch.Tensor, h0: Any, burn_in: int) -> torch.Tensor:
+def unroll(net: torch.nn.Module, x: torch.Tensor, h0: Any, burn_in: int,
+           memoryless: bool = False) -> torch.Tensor:
     """Q over the steps ``burn_in..`` of the squeezed sequence ``x`` [..., K+1, D] from
     the start state ``h0``: the first ``burn_in`` steps only advance the state (no
-    gradient flows through them)."""
+    gradient flows through them). ``memoryless``: every step from the zero state."""
+    if memoryless:
+        return each_step_from_zero(net, x)
     if burn_in <= 0:
         return net(x, h0)[0]
     with torch.no_grad():
         _, h = net(x[..., :burn_in, :], h0)
     return net(x[..., burn_in:, :], h)[0]
+
+
+def each_step_from_zero(net: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
+    """Q [..., B, T, A] of the sequences ``x`` [..., B, T, D] with every step run alone
+    from the zero state (the ``"memoryless"`` rule): the B * T steps as sequences of one."""
+    q = net(x.flatten(-3, -2).unsqueeze(-2))[0]
+    return q.reshape(*x.shape[:-1], q.shape[-1])
 
 
 def _first(v: Any) -> Any:

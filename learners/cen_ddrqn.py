@@ -19,7 +19,8 @@ ready agents'), so the two variants differ in the target only, as in the paper's
 ablation. The joint recurrent state advances at the ticks where any agent is ready,
 which are exactly the steps of the squeezed joint sequence; a training sequence starts
 from the state the network held at its first step (zero for whole episodes, the stored
-acting state under ``trace_state="stored"``, zero mid-episode only under ``"zero"``;
+acting state under ``trace_state="stored"``, zero mid-episode only under ``"zero"``,
+every decision from the zero state, acting too, under ``"memoryless"``;
 see :mod:`learners.base`). No hysteresis in any default (the paper's Cen has none).
 
 The restriction is a boolean mask ``[M, J]`` built by broadcasting each agent's allowed
@@ -144,7 +145,10 @@ class CenDDRQN(Learner):
         if self.stores_state:    # the state this joint decision starts from
             self._h_in[0] = join_state(self.hidden, self._h_in.shape[1])
         x = np.concatenate([np.asarray(obs[a], np.float32).ravel() for a in agents])
-        q, self.hidden = self.net(torch.from_numpy(x).to(self.device).view(1, 1, -1), self.hidden)
+        q, hidden = self.net(torch.from_numpy(x).to(self.device).view(1, 1, -1),
+                             None if self.memoryless else self.hidden)
+        if not self.memoryless:
+            self.hidden = hidden
         fixed = np.array([-1 if r else int(infos[a]["cur_mac"]) for a, r in zip(agents, ready)])
         masks = [action_mask(infos[a], n) for a, n in zip(agents, self.spec.n_actions)]
         allowed = conditional_allowed(fixed, masks, self.table)
@@ -185,9 +189,9 @@ class CenDDRQN(Learner):
     def q_values(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
         """Online and target Q [B, K+1-burn_in, J] of the squeezed batch ``b`` from its
         start states (the first ``burn_in`` steps only advance the state)."""
-        q = unroll(self.net, b["x"], b["h0"], self.burn_in)
+        q = unroll(self.net, b["x"], b["h0"], self.burn_in, self.memoryless)
         with torch.no_grad():
-            q_target = self.target_net(b["x"], b["h0"])[0][:, self.burn_in:]
+            q_target = unroll(self.target_net, b["x"], b["h0"], self.burn_in, self.memoryless)
         return q, q_target
 
     def batch_loss(self, b: dict[str, torch.Tensor], hysteresis: float

@@ -25,8 +25,9 @@ import yaml
 ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn")
 BACKENDS = ("mujoco", "abstract")
 RNN_TYPES = ("lstm", "gru")
-#: where a training trace shorter than its episode starts its recurrent state.
-TRACE_STATES = ("stored", "zero")
+#: where a training trace shorter than its episode starts its recurrent state
+#: ("memoryless": every decision from the zero state, acting and training alike).
+TRACE_STATES = ("stored", "zero", "memoryless")
 #: how the hysteretic factor h enters the loss (see learners.base.hysteretic_square).
 HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: the hysteresis ramp of each algorithm when the config leaves it out (None): the
@@ -74,7 +75,9 @@ class Config:
     #: state each network held when acting at the trace's first decision, kept in the
     #: replay (R2D2; training then computes the acting Q-values); "zero" = the zero
     #: state mid-episode, as the reference does (trained nearly memoryless, acts with
-    #: memory). No effect with trace_len 0.
+    #: memory; no effect with trace_len 0); "memoryless" = every decision's Q from the
+    #: zero state, when acting, evaluating and training (the reference's exploration
+    #: rollouts made consistent: a reactive policy of the latest macro-observation).
     trace_state: str = "stored"
     #: decision points at the start of each trace (per agent for Dec, joint for Cen) that
     #: only advance the recurrent state from its start value: no loss, no gradient.
@@ -170,6 +173,9 @@ class Config:
         _choice("collect_mode", self.collect_mode, COLLECT_MODES)
         _choice("trace_state", self.trace_state, TRACE_STATES)
         _choice("hysteresis_form", self.hysteresis_form, HYSTERESIS_FORMS)
+        if self.trace_state == "memoryless" and self.burn_in:
+            raise ValueError(f"burn_in={self.burn_in} needs a recurrent state to advance; "
+                             "trace_state='memoryless' has none (use burn_in 0)")
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
         if self.init_from is not None and not self.init_from.strip():

@@ -20,7 +20,9 @@ squeezed training sequence is exactly that sequence of macro-observations, start
 from the state the agent held at the first of them: the zero state for whole episodes
 (``trace_len=0``), the state stored while acting for shorter traces
 (``trace_state="stored"``, optionally with ``burn_in``), or, only where asked for, the
-zero state in mid-episode as the reference does (``trace_state="zero"``).
+zero state in mid-episode as the reference does (``trace_state="zero"``). Under
+``trace_state="memoryless"`` the state does not advance at all: every decision, when
+acting and in training, is computed from the zero state (a reactive policy).
 """
 
 from __future__ import annotations
@@ -91,8 +93,10 @@ class DecHDDRQN(Learner):
                 self._h_in[i] = join_state(self.hidden[i], self._h_in.shape[1])
             x = np.zeros(D, np.float32)
             x[:self.spec.obs_dims[i]] = np.asarray(obs[a], np.float32).ravel()
-            q, self.hidden[i] = self.nets(torch.from_numpy(x).to(self.device).view(1, 1, 1, D),
-                                          self.hidden[i], agent=i)
+            q, hidden = self.nets(torch.from_numpy(x).to(self.device).view(1, 1, 1, D),
+                                  None if self.memoryless else self.hidden[i], agent=i)
+            if not self.memoryless:
+                self.hidden[i] = hidden
             n = self.spec.n_actions[i]
             out[a] = self._explore_or_greedy(q.view(-1)[:n].cpu(), action_mask(info, n),
                                              epsilon, rng)
@@ -144,9 +148,9 @@ class DecHDDRQN(Learner):
     def q_values(self, b: dict[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
         """Online and target Q [G, B, K+1-burn_in, A] of the squeezed batch ``b`` from
         its start states (the first ``burn_in`` steps only advance the state)."""
-        q = unroll(self.nets, b["x"], b["h0"], self.burn_in)
+        q = unroll(self.nets, b["x"], b["h0"], self.burn_in, self.memoryless)
         with torch.no_grad():
-            q_target = self.targets(b["x"], b["h0"])[0][:, :, self.burn_in:]
+            q_target = unroll(self.targets, b["x"], b["h0"], self.burn_in, self.memoryless)
         return q, q_target
 
     def batch_loss(self, b: dict[str, torch.Tensor], hysteresis: float

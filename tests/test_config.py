@@ -93,8 +93,9 @@ def test_env_kwargs_and_action_kind():
     ({"gamma": 1.5}, "gamma"),
     ({"eps_end": -0.1}, "eps_end"),
     ({"seed": -1}, "seed"),
-    ({"trace_state": "burnin"}, "trace_state='burnin'.*'stored', 'zero'"),
+    ({"trace_state": "burnin"}, "trace_state='burnin'.*'stored', 'zero', 'memoryless'"),
     ({"burn_in": -1}, "burn_in"),
+    ({"trace_state": "memoryless", "burn_in": 2}, "burn_in=2.*memoryless"),
     ({"hysteresis_form": "squared"}, "hysteresis_form='squared'.*scaled_td"),
     ({"hysteresis_start": 1.5}, "hysteresis_start"),
 ])

@@ -676,13 +676,15 @@ def training_vs_acting(learner, acting: dict) -> tuple[float, int]:
 def test_training_computes_the_acting_q_values_with_stored_states(algo):
     """Traces of 3 ticks (episodes run up to 30): under the stored-state rule (and with
     whole episodes) the Q-values the training pass computes for a decision equal those
-    the acting network computed for it; the reference's zero state does not."""
+    the acting network computed for it, and under the memoryless rule; the reference's
+    zero state does not."""
     import macmujoco
 
     env = macmujoco.make("BoxPushing-v0", backend="abstract", grid_size=4, horizon=30)
     spec = EnvSpec.from_env(env)
     results = {}
-    for rule, trace_len in (("stored", 3), ("zero", 3), ("stored", 0)):
+    for rule, trace_len in (("stored", 3), ("zero", 3), ("stored", 0), ("memoryless", 3),
+                            ("memoryless", 0)):
         learner = make_learner(cfg(algo=algo, trace_len=trace_len, trace_state=rule,
                                    batch_size=64, replay_capacity=5000, rnn_hidden=16,
                                    mlp_sizes=(16,), head_size=16), spec)
@@ -693,6 +695,8 @@ def test_training_computes_the_acting_q_values_with_stored_states(algo):
         assert n > 64, key
     assert results[("stored", 3)][0] < 1e-5
     assert results[("stored", 0)][0] < 1e-5
+    assert results[("memoryless", 3)][0] < 1e-5
+    assert results[("memoryless", 0)][0] < 1e-5
     assert results[("zero", 3)][0] > 1e-3               # trained on states acting never has
 
 

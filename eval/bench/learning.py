@@ -20,7 +20,8 @@ Sections of the JSON report:
   authors' presets (Dec-HDDRQN gamma 0.95, Cen-DDRQN conditional gamma 0.98, the
   primitive Dec-HDRQN) under the trace rule ``--traces`` (``TRACE_RULES``: ``stored``,
   the presets' traces from the state stored while acting; ``whole``, whole episodes;
-  ``zero``, the reference's; ``--set`` changes more), ``--seeds`` seeds each: the training episodes and wall-clock
+  ``zero``, the reference's; ``memoryless``, every decision from the zero state;
+  ``--set`` changes more), ``--seeds`` seeds each: the training episodes and wall-clock
   seconds until a greedy evaluation first reaches ``--target`` (0.95) of the scripted
   optimal discounted return, or that it was not reached within ``--episodes`` /
   ``--max-seconds``. ``--backend mujoco``: the same on the physics backend with the
@@ -76,9 +77,10 @@ PRESETS = {"dec-hddrqn": "boxpushing_dec", "cen-ddrqn": "boxpushing_cen",
 #: Cen) starting from the state stored while acting; ``whole`` = whole episodes, 16 per
 #: batch (exact: every sequence starts at its episode's start); ``zero`` = the presets'
 #: traces from the zero state, the reference's rule (on 10x10 Dec-HDDRQN seed 0 stayed
-#: at 14.1 / 62.2 after 4000 episodes with it).
+#: at 14.1 / 62.2 after 4000 episodes with it); ``memoryless`` = the presets' traces,
+#: every decision from the zero state when acting and training (a reactive policy).
 TRACE_RULES = {"stored": ["trace_state=stored"], "whole": ["trace_len=0", "batch_size=16"],
-               "zero": ["trace_state=zero"]}
+               "zero": ["trace_state=zero"], "memoryless": ["trace_state=memoryless"]}
 #: the former default of the abstract learning runs (``--traces whole``).
 LEARNING_SETTINGS = TRACE_RULES["whole"]
 #: presets of the ``--backend mujoco`` learning runs (Box Pushing 6x6 in physics, gamma

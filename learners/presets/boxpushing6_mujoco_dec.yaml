@@ -10,6 +10,8 @@
 # seeds, 2 at a time on 2 cores): seed 2 first reaches 90% of the physics optimum
 # (65.60) at episode 2130 (491 s) and holds it in 50% of the next 10 evaluations; seeds 0
 # and 1 do not in 4000 episodes (best 14.95, 14.10: small boxes).
+# With --set trace_state=memoryless seeds 1 and 2 reach it (episodes 1200, 1260) and seed 0
+# does not, but none holds it (learning_mujoco6_dec_memoryless_s{0,12}.json).
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
