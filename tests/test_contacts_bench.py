@@ -20,3 +20,11 @@ def test_random_episodes_have_no_contact_artefacts(env_id, episodes):
 def test_cli_rejects_no_episodes():
     with pytest.raises(SystemExit):
         main(["--episodes", "0"])
+
+
+def test_warehouse_with_the_servo_hand():
+    """``--human-hand servo`` builds the Warehouse with the servo-driven hand."""
+    r = measure("WarehouseToolDelivery-v0", 1, human_hand="servo")
+    assert r["episodes"] == 1 and (r["tilted"], r["deep"], r["unstable"]) == (0, 0, 0), r
+    with pytest.raises(SystemExit):
+        main(["--human-hand", "robot"])

@@ -16,6 +16,7 @@ episodes (seeds 0, 1, ...), checked after every control update's physics:
 
 with the worst tilt (degrees) and depth (m) seen, ``deep_seeds`` (seed, depth m and the
 two geoms of each deep episode's deepest contact), the ticks run and the CPU seconds.
+``--human-hand servo`` measures the Warehouse with its servo-driven human hand.
 ``--max-seconds`` stops a domain early (the episodes run are reported).
 """
 
@@ -30,6 +31,7 @@ from typing import Any
 
 import macmujoco
 from eval.bench.report import header, print_table, write_json
+from macmujoco.domains.warehouse.scene import HUMAN_HANDS
 from macmujoco.errors import SimulationInstabilityError
 from macmujoco.policies import make_policy
 from macmujoco.policies.episode import run_episode
@@ -62,9 +64,13 @@ class _Watch:
 
 
 def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float = 30.0,
-            max_depth: float = 0.01, max_seconds: float = math.inf) -> dict[str, Any]:
-    """The figures of the module docstring for one domain (tilt in degrees, depth in m)."""
-    kwargs = {"grid_size": grid_size} if env_id == "BoxPushing-v0" else {}
+            max_depth: float = 0.01, max_seconds: float = math.inf,
+            human_hand: str = "mocap") -> dict[str, Any]:
+    """The figures of the module docstring for one domain (tilt in degrees, depth in m);
+    ``human_hand``: the Warehouse's (``WarehouseEnv(human_hand=...)``)."""
+    kwargs: dict[str, Any] = {"grid_size": grid_size} if env_id == "BoxPushing-v0" else {}
+    if env_id == "WarehouseToolDelivery-v0":
+        kwargs["human_hand"] = human_hand
     env = macmujoco.make(env_id, **kwargs)
     policy = make_policy("random", env)
     out = {"env": env_id, **kwargs, "physics_timestep": env.sim.physics_timestep,
@@ -113,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-depth", type=float, default=0.01, help="depth limit (m)")
     p.add_argument("--max-seconds", type=float, default=math.inf,
                    help="CPU seconds per domain after which no new episode starts")
+    p.add_argument("--human-hand", choices=HUMAN_HANDS, default="mocap",
+                   help="the Warehouse human's hand (default mocap, the env's default)")
     p.add_argument("--json", help="also write the figures to this JSON file")
     a = p.parse_args(argv)
     if a.episodes < 1:
@@ -120,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {**header(), "runs": []}
     for env_id in a.envs.split(","):
         r = measure(env_id, a.episodes, grid_size=a.grid_size, max_tilt=a.max_tilt,
-                    max_depth=a.max_depth, max_seconds=a.max_seconds)
+                    max_depth=a.max_depth, max_seconds=a.max_seconds,
+                    human_hand=a.human_hand)
         results["runs"].append(r)
         print_table(r)
         sys.stdout.flush()

@@ -6,7 +6,7 @@ decision ticks per repeat at ``--speed`` m/s, measured by
 :func:`eval.bench.env_speed.measure_env` (the figures ``ticks_per_s``,
 ``ticks_per_s_with_resets``, ``raw_ticks_per_s``, ``mj_steps_per_s``, ``mj_step_ratio``
 and ``replay_identical`` are defined there; the replay sets the recorded actuator
-commands, the mocap poses of the human's hand and forearm and the human's weld switches
+commands (the human hand's servos included), the mocap pose of the human's forearm and the human's weld switches
 and weld poses: everything the env writes into the physics between control periods, so
 it ends bitwise in the env's state), plus:
 

@@ -6,8 +6,20 @@ advances once the step's 18 ticks are up and the tool for the next step has been
 received (``received > step``); at most one tool ahead (tool ``k`` is only taken while
 on step ``k``).
 
-The hand is a mocap body (:mod:`warehouse_scene`), moved every control period at most
-``HAND_SPEED`` m/s (``DESCEND_SPEED`` for the last centimetres). Taking a tool:
+Every control period the hand's planned point moves at most ``HAND_SPEED`` m/s
+(``DESCEND_SPEED`` for the last centimetres) towards the phase's goal; the phases follow
+the planned point. How the hand follows it (:data:`~macmujoco.domains.warehouse.scene.
+HUMAN_HANDS`, the scene's ``human_hand``):
+
+* ``"mocap"`` (default): the hand is a mocap body set to the planned point once per
+  control period (a jump of up to 12 cm, which whips a welded tool round);
+* ``"servo"``: the hand is a body on three slide joints whose velocity servos are
+  commanded the velocity that brings it to the planned point by the period's end, so it
+  (and a tool welded to it) moves smoothly; the planned point is acceleration-limited
+  (``HAND_ACCEL``), a tool is carried at :data:`CARRY_HEIGHT` to above its bench slot
+  and lowered there (phase ``lower``) until it touches the bench, then let go.
+
+Taking a tool:
 
 1. ``reach``: a TurtleBot stands (speed < 0.05 m/s) in its workshop slot with the needed
    tool resting in its basket: the hand moves above the tool's grasp point;
@@ -17,9 +29,12 @@ The hand is a mocap body (:mod:`warehouse_scene`), moved every control period at
    with the tool's current pose relative to the hand: a contact-gated weld, the tool is
    never teleported, the solver pulls it along. This is the moment the tool counts as
    **received** (+100);
-3. ``carry``: lift, move above the bench slot of that tool, lower;
-4. ``release``: the weld is switched off, the tool drops the last centimetre onto the
-   bench; the hand returns to rest.
+3. ``lift``, ``carry``: lift the tool to :data:`CARRY_HEIGHT`, move above the bench slot
+   of that tool (mocap: straight down to 6 cm above the bench on the way); servo only:
+   ``lower`` at ``DESCEND_SPEED`` until the tool touches the bench top (or the hand is
+   6 cm above it);
+4. release: the weld is switched off once the tool is slow (it rests, or drops the last
+   centimetre, on the bench); the hand returns to rest (phase ``return``).
 
 If the TurtleBot drives off before the touch, the hand gives up and returns; from the
 touch until the tool is lifted out of the basket the TurtleBot stands still (its
@@ -30,6 +45,7 @@ Units: metres, seconds, ticks.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -55,8 +71,16 @@ N_TOOLS = 3
 #: hand speeds (m/s): free motion and the final approach to a tool.
 HAND_SPEED = 1.2
 DESCEND_SPEED = 0.25
+#: the hand's largest acceleration (m/s^2; the speed limit is reached within one control
+#: period, and it slows down in time to stop at its goal), and the distance (m) from
+#: the goal at which the planned point is there. 12 keeps the scripted episodes' reward
+#: ticks as they were with the former mocap hand.
+HAND_ACCEL = 12.0
+ARRIVED = 1e-3
 #: height (m) above a tool's grasp point from which the hand descends.
 HOVER = 0.08
+#: height (m) of the hand while it carries a tool to the bench (0.15 m above its top).
+CARRY_HEIGHT = BENCH[4] + 0.15
 
 
 class Human:
@@ -70,9 +94,18 @@ class Human:
     def __init__(self, sim: Simulation) -> None:
         m, idx = sim.model, sim.index
         self.sim = sim
-        self._hand_mocap = int(m.body_mocapid[idx.id("body", "human_hand")])
+        hand = idx.id("body", "human_hand")
+        self._hand_body = hand
+        self._hand_mocap = int(m.body_mocapid[hand])
+        #: the servo hand (else mocap): its slide joints' qpos address and its servos
+        self.servo = self._hand_mocap < 0
+        if self.servo:
+            self._hand_qpos = int(m.jnt_qposadr[idx.id("joint", "human_hand_x")])
+            self._hand_act = [idx.id("actuator", f"human_hand_v{a}") for a in "xyz"]
+        self._hand_origin = np.array(m.body_pos[hand], dtype=np.float64)
         self._fore_mocap = int(m.body_mocapid[idx.id("body", "human_forearm")])
         self._hand_geom = idx.id("geom", "human_hand")
+        self._bench_geom = idx.id("geom", "bench/top")
         self._tool_body = [idx.id("body", f"{p}/") for p in TOOL_PREFIXES]
         #: the welded bodies: each tool's own body inside its attachment frame
         self._grip_body = [idx.id("body", f"{p}/tool") for p in TOOL_PREFIXES]
@@ -97,9 +130,15 @@ class Human:
         self.tool = -1
         self.from_turtlebot = -1
         self.events: list[tuple[int, int]] = []  # (tool, turtlebot) received this tick
-        self._target = self.rest.copy()
+        #: the planned point of the hand (m): moved by the phases (the mocap hand's pose
+        #: itself), and its velocity (m/s; servo hand)
         d = self.sim.data
-        d.mocap_pos[self._hand_mocap] = self.rest
+        self._plan = self.rest.copy()
+        self._plan_v = np.zeros(3)
+        if self.servo:
+            d.ctrl[self._hand_act] = 0.0
+        else:
+            d.mocap_pos[self._hand_mocap] = self.rest
         for w in self._weld:
             d.eq_active[w] = 0
         self._place_forearm()
@@ -136,7 +175,22 @@ class Human:
     def control(self, sim: Simulation) -> None:
         """One control period of the hand (a Simulation control hook)."""
         d = sim.data
-        pos = d.mocap_pos[self._hand_mocap]
+        pos = self._plan if self.servo else d.mocap_pos[self._hand_mocap]
+        self._phase_step(sim, d, pos)
+        if self.servo:  # the velocity that brings the hand to the plan by the period's end
+            d.ctrl[self._hand_act] = (pos - self.hand_position()) / sim.control_period
+        self._place_forearm()
+
+    def hand_position(self) -> np.ndarray:
+        """Where the hand is (m, world frame): the mocap pose, or the servo hand's rest
+        point plus its slide joints."""
+        if not self.servo:
+            return self.sim.data.mocap_pos[self._hand_mocap].copy()
+        q = self._hand_qpos
+        return self._hand_origin + self.sim.data.qpos[q:q + 3]
+
+    def _phase_step(self, sim: Simulation, d: mujoco.MjData, pos: np.ndarray) -> None:
+        """Advance the phase and move the planned point ``pos`` (in place)."""
         if self.phase == "idle":
             k = self.wants
             offer = self.offers(k) if k >= 0 else None
@@ -162,40 +216,75 @@ class Human:
                     else:
                         self._move(pos, grasp, DESCEND_SPEED, sim.control_period)
         elif self.phase == "lift":
-            up = np.array([pos[0], pos[1], BENCH[4] + 0.15])
+            up = np.array([pos[0], pos[1], CARRY_HEIGHT])
             if self._move(pos, up, HAND_SPEED, sim.control_period):
                 self.phase = "carry"
-        elif self.phase == "carry":
+        elif self.phase == "carry" and not self.servo:
             bx, by = BENCH_SLOTS[self.tool]
             there = self._move(pos, np.array([bx, by, BENCH[4] + 0.06]), HAND_SPEED,
                                sim.control_period)
-            # the weld is a stiff spring: let the tool catch up before letting it go
-            v = d.cvel[self._grip_body[self.tool]]
-            if there and vec_norm(v[3:]) < 0.05:
-                d.eq_active[self._weld[self.tool]] = 0
-                self.phase, self.tool, self.from_turtlebot = "return", -1, -1
+            if there:
+                self._let_go_when_slow(d)
+        elif self.phase == "carry":
+            bx, by = BENCH_SLOTS[self.tool]
+            if self._move(pos, np.array([bx, by, CARRY_HEIGHT]), HAND_SPEED,
+                          sim.control_period):
+                self.phase = "lower"
+        elif self.phase == "lower":
+            bx, by = BENCH_SLOTS[self.tool]
+            down = self._move(pos, np.array([bx, by, BENCH[4] + 0.06]), DESCEND_SPEED,
+                              sim.control_period)
+            # let go as soon as the tool rests on the bench (not pressed into it by the weld)
+            if down or self._touching(d, self.tool, self._bench_geom):
+                self._let_go_when_slow(d)
         elif self.phase == "return":
             if self._move(pos, self.rest, HAND_SPEED, sim.control_period):
                 self.phase = "idle"
-        self._place_forearm()
+
+    def _let_go_when_slow(self, d: mujoco.MjData) -> None:
+        """Switch the weld off once the held tool is slow (< 5 cm/s) and send the hand home:
+        the weld is a stiff spring, so the tool is let catch up before it is let go."""
+        if vec_norm(d.cvel[self._grip_body[self.tool]][3:]) < 0.05:
+            d.eq_active[self._weld[self.tool]] = 0
+            self.phase, self.tool, self.from_turtlebot = "return", -1, -1
 
     def _move(self, pos: np.ndarray, goal: np.ndarray, speed: float, dt: float) -> bool:
-        """Move the mocap ``pos`` (in place) towards ``goal`` by at most ``speed * dt`` m;
-        True when there."""
+        """Move the planned point ``pos`` (in place) towards ``goal`` for ``dt`` s: at most
+        ``speed`` m/s, its velocity changed by at most ``HAND_ACCEL * dt`` per period and
+        slowed so that it can stop at the goal; True when there (at rest). The mocap
+        hand moves at the constant ``speed`` (no acceleration limit)."""
         delta = goal - pos
         dist = vec_norm(delta)
-        step = speed * dt
-        if dist <= step:
+        if not self.servo:
+            step = speed * dt
+            if dist <= step:
+                pos[:] = goal
+                return True
+            pos += delta * (step / dist)
+            return False
+        v = self._plan_v
+        if dist <= ARRIVED and vec_norm(v) <= HAND_ACCEL * dt:
             pos[:] = goal
+            v[:] = 0.0
             return True
-        pos += delta * (step / dist)
+        # the speed from which steps of HAND_ACCEL * dt less per period stop within dist
+        step = HAND_ACCEL * dt
+        stoppable = step * (math.sqrt(2.0 * dist / (step * dt) + 0.25) - 0.5)
+        want = delta * (min(speed, stoppable, dist / dt) / dist)
+        dv = want - v
+        n = vec_norm(dv)
+        if n > HAND_ACCEL * dt:
+            dv *= HAND_ACCEL * dt / n
+        v += dv
+        pos += v * dt
         return False
 
-    def _touching(self, d: mujoco.MjData, k: int) -> bool:
+    def _touching(self, d: mujoco.MjData, k: int, geom: int | None = None) -> bool:
+        """Whether tool ``k`` is in contact with ``geom`` (default: the hand's sphere)."""
         n = d.ncon
         if not n:
             return False
-        hand, tool = self._hand_geom, self._tool_geoms[k]
+        hand, tool = self._hand_geom if geom is None else geom, self._tool_geoms[k]
         for a, b in d.contact.geom[:n].tolist():
             if (a == hand and b in tool) or (b == hand and a in tool):
                 return True
@@ -206,8 +295,10 @@ class Human:
         m = self.sim.model
         w = self._weld[k]
         tb = self._grip_body[k]
-        # the hand's mocap pose is what the next step uses; the tool's from the last step
-        hpos, hquat = d.mocap_pos[self._hand_mocap], d.mocap_quat[self._hand_mocap]
+        if self.servo:
+            hpos, hquat = self.hand_position(), d.xquat[self._hand_body]
+        else:  # the mocap pose is what the next step uses; the tool's from the last step
+            hpos, hquat = d.mocap_pos[self._hand_mocap], d.mocap_quat[self._hand_mocap]
         rel_pos = np.empty(3)
         rel_quat = np.empty(4)
         neg = np.empty(4)
@@ -223,7 +314,7 @@ class Human:
     def _place_forearm(self) -> None:
         """Point the forearm capsule from the shoulder to the hand (visual only)."""
         d = self.sim.data
-        hand = d.mocap_pos[self._hand_mocap]
+        hand = self.hand_position()
         v = hand - self.shoulder
         length = vec_norm(v)
         # the capsule spans z in [-0.5, 0] of its body: turn the body's z axis from the

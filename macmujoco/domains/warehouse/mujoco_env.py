@@ -39,7 +39,7 @@ Macro-actions (controllers at ``control_period``):
 The human (:mod:`warehouse_human`) takes the tool it needs from the basket of a
 TurtleBot standing in its workshop slot whose macro-action is Go_to_WS (running, or
 the last one it ran: a Go_to_WS ends on arrival and is chosen again to wait, as in the
-reference), with its mocap hand through a contact-gated weld (+100 the moment it grips
+reference), with its servo-driven hand through a contact-gated weld (+100 the moment it grips
 it), and advances by the reference rule (the step's 18 ticks are up and its tool is
 received); the next tool can only be gripped in a later tick than the advance (the
 advance is decided at the tick's end, the hand needs the following control periods).
@@ -97,6 +97,7 @@ from macmujoco.domains.warehouse.fetch_macros import Hold, PassTool, SearchTool
 from macmujoco.domains.warehouse.human import HUMAN_STEP_TICKS, HUMAN_STEPS, N_TOOLS, Human
 from macmujoco.domains.warehouse.scene import (
     FETCH_PREFIX,
+    HUMAN_HANDS,
     ROOM,
     TABLE_SPOTS,
     TOOL_PREFIXES,
@@ -189,6 +190,12 @@ class WarehouseEnv(MujocoMacroEnv):
             :mod:`macmujoco.sim.randomize`; see :class:`~macmujoco.envs.mujoco_env.MujocoMacroEnv`).
         search_scan: seconds the Fetch scans with its head before picking a tool.
         arm_speed: fraction of the arm's joint velocity/acceleration limits (0, 1].
+        human_hand: ``"mocap"`` (default) or ``"servo"``: how the human's hand follows
+            its planned path (:mod:`macmujoco.domains.warehouse.human`). The mocap hand
+            jumps once per control period and whips a tool it carries round (5-7 rad/s;
+            1 of 1000 random episodes became unstable); the servo hand moves smoothly and
+            costs about 10% of the speed. Every committed Warehouse figure was measured
+            with the mocap hand, which stays the default until they are re-measured.
     """
 
     env_id = "WarehouseToolDelivery-v0"
@@ -205,8 +212,9 @@ class WarehouseEnv(MujocoMacroEnv):
                  overlay: bool = False, inset: bool = True, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1, randomize: Any = None,
-                 allow_unvalidated_timestep: bool = False) -> None:
+                 allow_unvalidated_timestep: bool = False, human_hand: str = "mocap") -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
+        check_choice("human_hand", human_hand, HUMAN_HANDS)
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
@@ -226,7 +234,8 @@ class WarehouseEnv(MujocoMacroEnv):
         self.turtlebot_speed = float(turtlebot_speed)
         self.search_scan = float(search_scan)
         self.arm_speed = float(arm_speed)
-        self._use_simulation(build_scene().build(physics_timestep=physics_timestep,
+        self.human_hand = human_hand
+        self._use_simulation(build_scene(human_hand).build(physics_timestep=physics_timestep,
                                                  control_period=control_period,
                                                  decision_tick=decision_tick))
         # (after the build, whose clock checks come first)

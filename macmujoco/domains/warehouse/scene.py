@@ -111,11 +111,29 @@ def layout() -> WarehouseLayout:
                            tool_yaw=FETCH_POSE[2] + TOOL_YAW_STATION, tool_rest=rest)
 
 
-def _add_human(root: mjcf.RootElement) -> dict[str, mjcf.Element]:
-    """Add the human figure to the world body (mocap bodies must be children of the
-    world): a static body ``human`` (legs, torso, head; visual only) and two mocap bodies,
-    ``human_hand`` (a sphere whose contacts are detected but exert no force: ``margin ==
-    gap``) and ``human_forearm`` (a visual capsule from the shoulder to the hand)."""
+#: how the human's hand is driven (``human_hand``): "mocap" (default; every committed
+#: Warehouse figure was measured with it) or "servo" (see :func:`_add_human`).
+HUMAN_HANDS = ("mocap", "servo")
+#: the servo hand's velocity servos (N s/m per axis) and its mass (kg): force =
+#: kv * (v_cmd - v), time constant mass / kv = 5 ms.
+HAND_KV = 100.0
+HAND_MASS = 0.5
+
+
+def _add_human(root: mjcf.RootElement, hand_kind: str = "mocap") -> dict[str, mjcf.Element]:
+    """Add the human figure: a static body ``human`` (legs, torso, head; visual only), the
+    hand ``human_hand`` (a sphere whose contacts are detected but exert no force:
+    ``margin == gap``) and the mocap body ``human_forearm`` (a visual capsule from the
+    shoulder to the hand; mocap bodies must be children of the world).
+
+    ``hand_kind`` "mocap": the hand is a mocap body, moved to its next point once per
+    control period. At the hand's 1.2 m/s that is a 12 cm jump, and a tool welded below
+    the hand is whipped round by each jump: 5-7 rad/s while carried in the scripted
+    episodes, and in random episode 573 a tool spinning at 6 rad/s hit the bench and the
+    simulation became unstable. "servo": the hand is a gravity-compensated body on three
+    slide joints ``human_hand_x/y/z`` driven by velocity servos ``human_hand_vx/vy/vz``,
+    so it moves smoothly within each period (3 more degrees of freedom; the scripted
+    episodes about 10% slower)."""
     skin, cloth = [0.93, 0.76, 0.62, 1], [0.25, 0.45, 0.7, 1]
     vis = {"contype": 0, "conaffinity": 0, "group": 1}
     hx, hy = HUMAN_XY
@@ -126,13 +144,23 @@ def _add_human(root: mjcf.RootElement) -> dict[str, mjcf.Element]:
              size=[0.17], rgba=cloth, **vis)
     body.add("geom", name="human_head", type="sphere", pos=[0, 0, 1.66], size=[0.12],
              rgba=skin, **vis)
-    hand = root.worldbody.add("body", name="human_hand", mocap=True,
-                              pos=[hx + HAND_REST[0], hy + HAND_REST[1], HAND_REST[2]])
+    rest = [hx + HAND_REST[0], hy + HAND_REST[1], HAND_REST[2]]
+    if hand_kind == "mocap":
+        hand = root.worldbody.add("body", name="human_hand", mocap=True, pos=rest)
+        mass: dict[str, float] = {}
+    else:
+        hand = root.worldbody.add("body", name="human_hand", gravcomp=1.0, pos=rest)
+        hand.add("inertial", pos=[0, 0, 0], mass=HAND_MASS, diaginertia=[1e-4, 1e-4, 1e-4])
+        for axis, name in zip(([1, 0, 0], [0, 1, 0], [0, 0, 1]), "xyz"):
+            hand.add("joint", name=f"human_hand_{name}", type="slide", axis=axis)
+            root.actuator.add("velocity", name=f"human_hand_v{name}",
+                              joint=f"human_hand_{name}", kv=HAND_KV)
+        mass = {"mass": 0.0}
     # contype 0 / conaffinity 1: meets the tools (and other contype-1 geoms); margin = gap
     # makes every such contact inactive (reported in data.contact, no force), so touching
-    # a tool is detected without the kinematic hand shoving it.
+    # a tool is detected without the hand shoving it.
     hand.add("geom", name="human_hand", type="sphere", size=[0.03], rgba=skin, contype=0,
-             conaffinity=1, margin=0.012, gap=0.012, group=1)
+             conaffinity=1, margin=0.012, gap=0.012, group=1, **mass)
     fore = root.worldbody.add("body", name="human_forearm", mocap=True, pos=[hx, hy, 1.2])
     fore.add("geom", name="human_forearm", type="capsule", fromto=[0, 0, -0.5, 0, 0, 0],
              size=[0.04], rgba=cloth, **vis)
@@ -222,7 +250,7 @@ def _aim_perspective(builder: WorldBuilder) -> None:
                                      float(cam.fovy), aspect=4.0 / 3.0)
 
 
-def build_scene() -> WorldBuilder:
+def build_scene(human_hand: str = "mocap") -> WorldBuilder:
     """Compose the room, the station, the TurtleBots, the workbench and the human."""
     builder = WorldBuilder(size=ROOM, name="warehouse", wall_height=0.4)
     root = builder.root
@@ -257,7 +285,7 @@ def build_scene() -> WorldBuilder:
     for prefix, pose in zip(TURTLEBOT_PREFIXES, TURTLEBOT_STARTS):
         builder.add_robot(prefix, pose, kind=TurtleBot)
     builder.add_object("bench", _bench_model(), (0.0, 0.0, 0.0), free=False)
-    human = _add_human(root)
+    human = _add_human(root, human_hand)
     # the human's grip: one weld per tool from the hand, off until the hand touches the
     # tool (warehouse_human switches it on and sets its relative pose then)
     for prefix, body in zip(TOOL_PREFIXES, tool_bodies):

@@ -426,3 +426,93 @@ def test_get_tool_times_out_10_ticks_after_its_arrival_tick(env):
     assert out[4]["turtlebot_0"]["mac_ticks"] == 11
     assert out[4]["turtlebot_0"]["mac_status"] == "timed_out"
     assert env.location(0) == AT_TABLE
+
+
+def _carry_watch(hand: str) -> dict:
+    """The worst spin (rad/s) and turn in the grip (degrees) of a tool held by the hand
+    over scripted episode 0, and the hand's worst lag behind its planned point (m)."""
+    import mujoco
+
+    env = macmujoco.make("WarehouseToolDelivery-v0", human_hand=hand)
+    human, m = env.human, env.sim.model
+    bodies = human._grip_body
+    worst = {"spin": 0.0, "turn": 0.0, "lag": 0.0, "held": 0}
+    v6, neg, rel, err = np.zeros(6), np.empty(4), np.empty(4), np.empty(4)
+
+    def watch(sim):
+        d = sim.data
+        worst["lag"] = max(worst["lag"], float(np.linalg.norm(human._plan - human.hand_position())))
+        k = human.tool
+        if k < 0 or not d.eq_active[human._weld[k]]:
+            return
+        worst["held"] += 1
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, bodies[k], v6, 0)
+        worst["spin"] = max(worst["spin"], float(np.linalg.norm(v6[:3])))
+        mujoco.mju_negQuat(neg, d.xquat[human._hand_body])
+        mujoco.mju_mulQuat(rel, neg, d.xquat[bodies[k]])
+        mujoco.mju_negQuat(neg, m.eq_data[human._weld[k], 6:10])
+        mujoco.mju_mulQuat(err, neg, rel)
+        worst["turn"] = max(worst["turn"], math.degrees(2 * math.acos(min(1.0, abs(err[0])))))
+
+    env.sim.control_hooks.insert(0, watch)  # before the human plans the next period
+    policy = WarehouseScripted(env)
+    obs, infos = env.reset(seed=0)
+    while env.agents:
+        obs, _, _, _, infos = env.step(policy.act(obs, infos))
+    for _ in range(4):  # the last tool is put down after the episode's end
+        env.sim.run_tick([])
+    assert env.human.received == 3 and worst["held"] > 20, worst
+    assert env.human.phase == "idle"
+    env.close()
+    return worst
+
+
+def test_the_servo_hand_carries_a_tool_without_whipping_it_round():
+    """human_hand="servo": the hand moves smoothly within each control period, so a tool
+    it holds turns slower than 3 rad/s and stays within 10 degrees of its grip pose, and
+    the hand tracks its planned point within 2 cm; the mocap hand (the default) jumps
+    once per period and whips the tool round (measured, not assumed)."""
+    servo, mocap = _carry_watch("servo"), _carry_watch("mocap")
+    assert servo["spin"] < 3.0 and servo["turn"] < 10.0 and servo["lag"] < 0.02, servo
+    assert mocap["spin"] > 2 * servo["spin"] and mocap["turn"] > 2 * servo["turn"], mocap
+
+
+def test_the_servo_hand_keeps_the_scripted_reward_ticks():
+    """The servo hand changes how the tools move, not when the human grips them."""
+    ticks = {}
+    for hand in ("mocap", "servo"):
+        env = macmujoco.make("WarehouseToolDelivery-v0", human_hand=hand)
+        policy = WarehouseScripted(env)
+        obs, infos = env.reset(seed=0)
+        rewards = []
+        while env.agents:
+            obs, r, _, _, infos = env.step(policy.act(obs, infos))
+            rewards.append(r["fetch"])
+        ticks[hand] = [t for t, v in enumerate(rewards) if v > 50]
+        env.close()
+    assert ticks["servo"] == ticks["mocap"] and len(ticks["mocap"]) == 3, ticks
+
+
+def test_bad_human_hand():
+    with pytest.raises(ValueError, match="human_hand='robot'.*mocap.*servo"):
+        macmujoco.make("WarehouseToolDelivery-v0", human_hand="robot")
+
+
+def test_random_episode_573_is_stable_with_the_servo_hand():
+    """Random-policy seed 573 (contacts bench): a tool spun by the mocap hand hits the
+    bench at 61 rad/s and the simulation becomes unstable at t = 138.46 s; with the servo
+    hand the episode runs to its horizon with no instability."""
+    import warnings
+
+    from macmujoco.policies import make_policy
+    from macmujoco.policies.episode import run_episode
+
+    env = macmujoco.make("WarehouseToolDelivery-v0", human_hand="servo")
+    unstable = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # the env warns on an unstable tick
+        result = run_episode(env, make_policy("random", env), 573,
+                             on_step=lambda _r, infos: unstable.extend(
+                                 i["unstable"] for i in infos.values() if "unstable" in i))
+    assert result.ticks == env.horizon and not unstable
+    env.close()
