@@ -43,3 +43,11 @@ def test_bad_arguments_are_named(tmp_path, capsys):
     assert "--seeds must be >= 1" in capsys.readouterr().err
     with pytest.raises(ValueError, match="unknown run 'x'"):
         wl.run_config("x")
+
+
+def test_abstract_dec_run_is_the_cen_budget_with_the_dec_preset():
+    dec, cen = wl.run_config("abstract_dec-hddrqn", seed=3), wl.run_config("abstract_cen-ddrqn")
+    assert (dec.algo, dec.backend, dec.seed) == ("dec-hddrqn", "abstract", 3)
+    assert (dec.episodes, dec.eps_decay_episodes) == (cen.episodes, cen.eps_decay_episodes)
+    assert (dec.episodes, dec.eps_decay_episodes) == (2000, 1500)
+    assert dec.hysteresis_start == pytest.approx(0.2) and cen.hysteresis_start == 1.0

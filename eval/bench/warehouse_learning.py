@@ -11,7 +11,9 @@ the seeds ``0 .. --seeds - 1`` (``NAME_sSEED``):
   ``warehouse_mujoco_cen`` (1200 episodes);
 * ``mujoco_dec-hddrqn``: Dec-HDDRQN on the MuJoCo Warehouse, ``warehouse_mujoco_dec``;
 * ``abstract_cen-ddrqn``: Cen-DDRQN on the abstract Warehouse, ``warehouse_cen`` with
-  ``ABSTRACT_SETTINGS`` (2000 episodes, epsilon over 1500).
+  ``ABSTRACT_SETTINGS`` (2000 episodes, epsilon over 1500);
+* ``abstract_dec-hddrqn``: Dec-HDDRQN on the abstract Warehouse, ``warehouse_dec`` with
+  the same ``ABSTRACT_SETTINGS`` (the paper's Fig. 7 comparison at one budget).
 
 and reports, per run, the figures of :func:`eval.bench.learning.run_figure` against the
 scripted policy's return on the run's own backend (``reached``: a greedy evaluation
@@ -51,6 +53,7 @@ RUNS = {
     "mujoco_cen-ddrqn": ("warehouse_mujoco_cen", []),
     "mujoco_dec-hddrqn": ("warehouse_mujoco_dec", []),
     "abstract_cen-ddrqn": ("warehouse_cen", ABSTRACT_SETTINGS),
+    "abstract_dec-hddrqn": ("warehouse_dec", ABSTRACT_SETTINGS),
 }
 FAST = {"turtlebot_speed": 0.8}
 
