@@ -33,7 +33,16 @@ the state through the whole episode from zero, except under ``"memoryless"``):
   decision's macro-observation alone, when acting, evaluating and training (each
   squeezed step is run as a sequence of one). This is the rule of the reference's
   exploration rollouts (DOMAINS.md: they reset the recurrent state at every decision)
-  made consistent: the policy is reactive, and training computes the acting Q-values.
+  made consistent: the policy is reactive, and training computes the acting Q-values;
+* ``"reference"``: the reference code's rules, inconsistent as they are there (DOMAINS.md,
+  "Known defects"), kept only to check this learner against the reference's own
+  behaviour: an exploring ``act`` (``epsilon > 0``) takes each decision from the zero
+  state and leaves the state unchanged, as the reference's exploration rollouts reset
+  it at every decision; training traces start from the zero state (as ``"zero"``); a
+  greedy ``act`` (``epsilon == 0``: evaluation, videos) carries the state through the
+  episode. So the evaluated policy is not the one that explored. The reference's other
+  defects (the zero next-state hidden of a squeezed sequence, undiscounted macro-action
+  rewards) are not reproduced.
 
 Notes on this implementation
 ----------------------------
@@ -139,6 +148,8 @@ class Learner(abc.ABC):
         self.stores_state = self.trace_len > 0 and self.trace_state == "stored"
         #: every decision from the zero state (acting and training).
         self.memoryless = self.trace_state == "memoryless"
+        #: exploring decisions (epsilon > 0) from the zero state ("reference" rule).
+        self.explores_memoryless = self.trace_state == "reference"
         act_seed, replay_seed, init_seed = np.random.SeedSequence(int(cfg.seed)).generate_state(3)
         self.rng = np.random.default_rng(int(act_seed))
         self.replay = EpisodeReplay(list(spec.obs_dims), list(spec.n_actions),
@@ -184,6 +195,11 @@ class Learner(abc.ABC):
     def act(self, obs: dict[str, np.ndarray], infos: dict[str, dict],
             epsilon: float) -> dict[str, int]:
         """Implemented by each algorithm."""
+
+    def _from_zero(self, epsilon: float) -> bool:
+        """Whether a decision taken with ``epsilon`` starts from the zero state and leaves
+        the recurrent state as it is ("memoryless"; "reference" when exploring)."""
+        return self.memoryless or (self.explores_memoryless and epsilon > 0)
 
     # -------------------------------------------------------------- recording
     def record(self, obs: dict[str, np.ndarray], actions: dict[str, int], reward: Any,

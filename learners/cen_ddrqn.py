@@ -19,8 +19,9 @@ ready agents'), so the two variants differ in the target only, as in the paper's
 ablation. The joint recurrent state advances at the ticks where any agent is ready,
 which are exactly the steps of the squeezed joint sequence; a training sequence starts
 from the state the network held at its first step (zero for whole episodes, the stored
-acting state under ``trace_state="stored"``, zero mid-episode only under ``"zero"``,
-every decision from the zero state, acting too, under ``"memoryless"``;
+acting state under ``trace_state="stored"``, zero mid-episode only under ``"zero"``
+and ``"reference"``, every decision from the zero state, acting too, under
+``"memoryless"``;
 see :mod:`learners.base`). No hysteresis in any default (the paper's Cen has none).
 
 The restriction is a boolean mask ``[M, J]`` built by broadcasting each agent's allowed
@@ -145,9 +146,10 @@ class CenDDRQN(Learner):
         if self.stores_state:    # the state this joint decision starts from
             self._h_in[0] = join_state(self.hidden, self._h_in.shape[1])
         x = np.concatenate([np.asarray(obs[a], np.float32).ravel() for a in agents])
+        from_zero = self._from_zero(epsilon)
         q, hidden = self.net(torch.from_numpy(x).to(self.device).view(1, 1, -1),
-                             None if self.memoryless else self.hidden)
-        if not self.memoryless:
+                             None if from_zero else self.hidden)
+        if not from_zero:
             self.hidden = hidden
         fixed = np.array([-1 if r else int(infos[a]["cur_mac"]) for a, r in zip(agents, ready)])
         masks = [action_mask(infos[a], n) for a, n in zip(agents, self.spec.n_actions)]

@@ -26,8 +26,9 @@ ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn")
 BACKENDS = ("mujoco", "abstract")
 RNN_TYPES = ("lstm", "gru")
 #: where a training trace shorter than its episode starts its recurrent state
-#: ("memoryless": every decision from the zero state, acting and training alike).
-TRACE_STATES = ("stored", "zero", "memoryless")
+#: ("memoryless": every decision from the zero state, acting and training alike;
+#: "reference": the reference code's three rules at once, inconsistent by design).
+TRACE_STATES = ("stored", "zero", "memoryless", "reference")
 #: how the hysteretic factor h enters the loss (see learners.base.hysteretic_square).
 HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: the hysteresis ramp of each algorithm when the config leaves it out (None): the
@@ -77,7 +78,12 @@ class Config:
     #: state mid-episode, as the reference does (trained nearly memoryless, acts with
     #: memory; no effect with trace_len 0); "memoryless" = every decision's Q from the
     #: zero state, when acting, evaluating and training (the reference's exploration
-    #: rollouts made consistent: a reactive policy of the latest macro-observation).
+    #: rollouts made consistent: a reactive policy of the latest macro-observation);
+    #: "reference" = the reference code as it runs: exploring acts (epsilon > 0) from the
+    #: zero state at every decision, traces from the zero state, greedy acts (epsilon 0,
+    #: evaluation) carry the state through the episode. It breaks the one-rule
+    #: requirement of DOMAINS.md on purpose, to check our learner against the
+    #: reference's own behaviour; never a default.
     trace_state: str = "stored"
     #: decision points at the start of each trace (per agent for Dec, joint for Cen) that
     #: only advance the recurrent state from its start value: no loss, no gradient.

@@ -22,7 +22,9 @@ from the state the agent held at the first of them: the zero state for whole epi
 (``trace_state="stored"``, optionally with ``burn_in``), or, only where asked for, the
 zero state in mid-episode as the reference does (``trace_state="zero"``). Under
 ``trace_state="memoryless"`` the state does not advance at all: every decision, when
-acting and in training, is computed from the zero state (a reactive policy).
+acting and in training, is computed from the zero state (a reactive policy). Under
+``trace_state="reference"`` exploring decisions are (the reference's rollouts), greedy
+ones carry the state, and traces start from zero: see :mod:`learners.base`.
 """
 
 from __future__ import annotations
@@ -84,6 +86,7 @@ class DecHDDRQN(Learner):
         """Epsilon-greedy macro-actions of the ready agents; the others send ``cur_mac``."""
         out: dict[str, int] = {}
         D = self.nets.in_dim
+        from_zero = self._from_zero(epsilon)
         for i, a in enumerate(self.spec.agents):
             info = infos[a]
             if not info["mac_done"]:  # still running: no decision, no recurrent step
@@ -94,8 +97,8 @@ class DecHDDRQN(Learner):
             x = np.zeros(D, np.float32)
             x[:self.spec.obs_dims[i]] = np.asarray(obs[a], np.float32).ravel()
             q, hidden = self.nets(torch.from_numpy(x).to(self.device).view(1, 1, 1, D),
-                                  None if self.memoryless else self.hidden[i], agent=i)
-            if not self.memoryless:
+                                  None if from_zero else self.hidden[i], agent=i)
+            if not from_zero:
                 self.hidden[i] = hidden
             n = self.spec.n_actions[i]
             out[a] = self._explore_or_greedy(q.view(-1)[:n].cpu(), action_mask(info, n),

@@ -725,3 +725,49 @@ def test_burn_in_only_advances_the_state():
         loss.backward()
         net = burn.nets if algo == "dec-hddrqn" else burn.net
         assert all(p.grad is not None for p in net.parameters())
+
+
+@pytest.mark.parametrize("algo", ["dec-hddrqn", "cen-ddrqn"])
+def test_reference_rule_explores_memoryless_and_evaluates_with_memory(algo):
+    """trace_state "reference": an exploring act (epsilon > 0) is the memoryless rule's
+    act (the same weights, the same draws: the same actions and no state carried), a
+    greedy act is the carried-state act of the "zero" rule; and the two greedy
+    policies differ somewhere, so the check can fail."""
+    import macmujoco
+
+    env = macmujoco.make("BoxPushing-v0", backend="abstract", grid_size=4, horizon=30)
+    spec = EnvSpec.from_env(env)
+    kw = dict(algo=algo, trace_len=3, batch_size=8, replay_capacity=500, rnn_hidden=16,
+              mlp_sizes=(16,), head_size=16)
+    ref, ml, zero = (make_learner(cfg(trace_state=r, **kw), spec)
+                     for r in ("reference", "memoryless", "zero"))
+    net = ref.net if algo == "cen-ddrqn" else ref.nets
+    with torch.no_grad():           # larger weights: a history that changes the argmax
+        for p in net.parameters():
+            p.mul_(4.0)
+    for other in (ml, zero):        # the same weights in all three
+        other.load_state_dict(ref.state_dict())
+
+    def episode(a, b, epsilon: float, seed: int) -> tuple[bool, bool]:
+        """Run ``a`` and ``b`` side by side (same observations, ``a``'s actions); whether
+        they always agreed, and whether ``a`` ever carried a recurrent state."""
+        ra, rb = np.random.default_rng(seed), np.random.default_rng(seed)
+        obs, infos = env.reset(seed=seed)
+        a.reset_episode()
+        b.reset_episode()
+        same, carried = True, False
+        for _ in range(30):
+            acts = a.act(obs, infos, epsilon, rng=ra)
+            same &= acts == b.act(obs, infos, epsilon, rng=rb)
+            hidden = a.hidden if algo == "cen-ddrqn" else next(
+                (h for h in a.hidden if h is not None), None)
+            carried |= hidden is not None
+            obs, _, terms, truncs, infos = env.step(acts)
+            if any(terms.values()) or any(truncs.values()):
+                break
+        return same, carried
+
+    for seed in range(4):
+        assert episode(ref, ml, 0.3, seed) == (True, False)    # exploring: memoryless
+        assert episode(ref, zero, 0.0, seed) == (True, True)   # greedy: state carried
+    assert not all(episode(ref, ml, 0.0, s)[0] for s in range(20))

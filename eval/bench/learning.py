@@ -78,9 +78,12 @@ PRESETS = {"dec-hddrqn": "boxpushing_dec", "cen-ddrqn": "boxpushing_cen",
 #: batch (exact: every sequence starts at its episode's start); ``zero`` = the presets'
 #: traces from the zero state, the reference's rule (on 10x10 Dec-HDDRQN seed 0 stayed
 #: at 14.1 / 62.2 after 4000 episodes with it); ``memoryless`` = the presets' traces,
-#: every decision from the zero state when acting and training (a reactive policy).
+#: every decision from the zero state when acting and training (a reactive policy);
+#: ``reference`` = the reference code's rules (exploring decisions from the zero state,
+#: traces from the zero state, greedy evaluation carrying the state).
 TRACE_RULES = {"stored": ["trace_state=stored"], "whole": ["trace_len=0", "batch_size=16"],
-               "zero": ["trace_state=zero"], "memoryless": ["trace_state=memoryless"]}
+               "zero": ["trace_state=zero"], "memoryless": ["trace_state=memoryless"],
+               "reference": ["trace_state=reference"]}
 #: the former default of the abstract learning runs (``--traces whole``).
 LEARNING_SETTINGS = TRACE_RULES["whole"]
 #: presets of the ``--backend mujoco`` learning runs (Box Pushing 6x6 in physics, gamma

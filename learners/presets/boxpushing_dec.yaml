@@ -13,6 +13,8 @@
 # does in 1 of 3 seeds: learning_bp10_whole.json. With trace_state memoryless (every
 # decision from the zero state, acting and training) it reaches the optimum in 3 of 3
 # seeds (790-2960 episodes) but does not hold it: learning_bp10_dec_memoryless.json.
+# The reference's own rules (trace_state reference) reach it in 0 of 5 runs, up to 20000
+# episodes, scored with the state carried or memoryless: reference_rule_bp10*.json.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 10
