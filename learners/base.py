@@ -18,7 +18,8 @@ too small), ``sync_target()``, and ``state_dict()`` / ``load_state_dict()`` (net
 targets, optimisers, RNG states and replay: resume is exact).
 
 Recurrent state of a training trace (``cfg.trace_state``; acting and evaluation carry
-the state through the whole episode from zero, except under ``"memoryless"``):
+the state through the whole episode from zero, except under ``"memoryless"`` and in the
+exploring decisions of ``"reference"``):
 
 * whole episodes (``trace_len=0``): every sequence starts at its episode's start from
   the zero state, exactly as acting does;
