@@ -24,7 +24,7 @@ from learners.base import EnvSpec
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import CLI_EVAL_STREAM, derive_seed, greedy_episode
-from learners.train import make_env
+from learners.run_env import make_env
 from macmujoco.registry import portable_options
 
 

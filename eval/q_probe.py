@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from eval.evaluate import load_policy
-from learners.train import make_env
+from learners.run_env import make_env
 
 
 @contextlib.contextmanager

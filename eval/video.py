@@ -15,7 +15,7 @@ from typing import Any
 
 from learners.config import Config
 from learners.rollout import VIDEO_STREAM, GreedyPolicy, derive_seed
-from learners.train import make_env
+from learners.run_env import make_env
 from macmujoco.policies.recording import record_video
 from macmujoco.render.video import check_video_path
 

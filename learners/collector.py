@@ -64,6 +64,7 @@ import torch
 from learners.base import EnvSpec
 from learners.config import Config
 from learners.registry import make_learner
+from learners.run_env import make_env
 from macmujoco.envs.vector import SequentialVectorEnv
 
 #: seconds to wait for a worker to start (build its env and actor) or to close.
@@ -232,7 +233,7 @@ class Collector:
     """``num_workers`` collector processes for ``cfg`` (see the module docstring).
 
     ``env_factory(cfg)`` builds a worker's env (a module-level function, so that it
-    pickles: :func:`learners.train.make_env` by default). Use as a context manager or
+    pickles: :func:`learners.run_env.make_env` by default). Use as a context manager or
     call :meth:`close`.
     """
 
@@ -241,7 +242,7 @@ class Collector:
         if isinstance(num_workers, bool) or not isinstance(num_workers, int) or num_workers < 1:
             raise ValueError(f"num_workers={num_workers!r} must be an integer >= 1")
         if env_factory is None:
-            from learners.train import make_env as env_factory
+            env_factory = make_env
         ctx = mp.get_context("spawn")
         self.cfg = cfg
         self.conns: list[Connection] = []

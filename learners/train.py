@@ -65,7 +65,6 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-import macmujoco
 from learners import checkpoint as ckpt
 from learners.base import EnvSpec, resolve_device
 from learners.collector import (
@@ -85,7 +84,7 @@ from learners.rollout import (
     greedy_episode,
     recorded_episode,
 )
-from macmujoco.registry import portable_options
+from learners.run_env import make_env
 
 METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_return",
                   "epsilon", "hysteresis", "loss", "updates", "wall_time")
@@ -116,24 +115,6 @@ def exploration(cfg: Config, episode: int) -> tuple[float, float]:
     h_start, h_end = cfg.hysteresis_schedule
     return (schedule(cfg.eps_start, cfg.eps_end, e, cfg.eps_decay_episodes),
             schedule(h_start, h_end, e, cfg.eps_decay_episodes))
-
-
-def make_env(cfg: Config, *, backend: str | None = None, env_options: dict | None = None,
-             render_mode: str | None = None) -> Any:
-    """The env of ``cfg`` (optionally on another backend, without the physics clock
-    options that backend does not take, and / or with other options)."""
-    kw = cfg.env_kwargs()
-    if backend is not None and backend != kw["backend"]:
-        kw = {**portable_options(cfg.env, backend, kw), "backend": backend}
-    if env_options:
-        kw.update(env_options)
-    if render_mode is not None:
-        kw["render_mode"] = render_mode
-    try:
-        return macmujoco.make(cfg.env, **kw)
-    except TypeError as exc:  # an unknown env option: a user error, not a bug
-        raise ValueError(f"cannot create {cfg.env} ({kw['backend']}) with options "
-                         f"{ {k: v for k, v in kw.items() if k != 'backend'} }: {exc}") from None
 
 
 def default_learner_factory(cfg: Config, env: Any) -> Any:

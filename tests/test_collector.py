@@ -16,7 +16,8 @@ from learners.collector import CollectedEpisode, CollectorError, Job, actor_conf
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import COLLECT_STREAM, TRAIN_STREAM, derive_seed, greedy_episode
-from learners.train import Trainer, default_learner_factory, exploration, make_env
+from learners.run_env import make_env
+from learners.train import Trainer, default_learner_factory, exploration
 from macmujoco.envs.vector import SequentialVectorEnv
 
 #: the collector runs: 10 episodes, rounds of 2 (stored recurrent states travel back).

@@ -187,7 +187,7 @@ def test_eval_return_matches_an_independent_greedy_rollout(full_run):
     run, _ = full_run
     from eval.evaluate import load_policy
     from learners.rollout import EVAL_STREAM
-    from learners.train import make_env
+    from learners.run_env import make_env
 
     cfg, learner, _ = load_policy(run)
     env = make_env(cfg)
@@ -443,7 +443,7 @@ def test_eval_on_the_abstract_backend_drops_the_physics_clocks():
                 env_options={"turtlebot_speed": 0.8, "decision_tick": 1.0})
     assert eval_config(wh, "abstract").env_options == {"turtlebot_speed": 0.8}
     # the env factory (final videos on another backend) follows the same rule
-    from learners.train import make_env
+    from learners.run_env import make_env
     from macmujoco.registry import portable_options
 
     assert make_env(run, backend="abstract").backend == "abstract"

@@ -43,7 +43,7 @@ from learners.collector import Collector, Job, record_collected
 from learners.config import Config
 from learners.registry import make_learner
 from learners.rollout import COLLECT_STREAM, TRAIN_STREAM, derive_seed, recorded_episode
-from learners.train import make_env
+from learners.run_env import make_env
 
 PRESET = "boxpushing6_mujoco_cen"
 POLICIES = {"random": 1.0, "learned": 0.0}
