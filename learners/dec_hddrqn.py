@@ -23,8 +23,9 @@ from the state the agent held at the first of them: the zero state for whole epi
 zero state in mid-episode as the reference does (``trace_state="zero"``). Under
 ``trace_state="memoryless"`` the state does not advance at all: every decision, when
 acting and in training, is computed from the zero state (a reactive policy). Under
-``trace_state="reference"`` exploring decisions are (the reference's rollouts), greedy
-ones carry the state, and traces start from zero: see :mod:`learners.base`.
+``trace_state="reference"`` exploring decisions are taken from the zero state (the
+reference's rollouts), greedy ones carry the state, and traces start from zero: see
+:mod:`learners.base`.
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@
 # 32 x 4 traces Dec-HDDRQN did not reach 95% of the optimum (53.06) in 20000 episodes
 # (3 of 3 seeds stayed on a small box, 13.29), nor with the reference's zero state (2
 # seeds, 8000 episodes); with whole episodes (--set trace_len=0 --set batch_size=16) it
-# does in 1 of 3 seeds: learning_bp10_whole.json. With trace_state memoryless (every
+# does in 1 of 3 seeds in 8000 episodes and 2 of 3 in 20000 (episodes 1640, 11900):
+# learning_bp10_whole.json, learning_bp10_whole_20k.json. With trace_state memoryless (every
 # decision from the zero state, acting and training) it reaches the optimum in 3 of 3
 # seeds (790-2960 episodes) but does not hold it: learning_bp10_dec_memoryless.json.
 # The reference's own rules (trace_state reference) reach it in 0 of 5 runs, up to 20000
