@@ -12,6 +12,9 @@
 # and 1 do not in 4000 episodes (best 14.95, 14.10: small boxes).
 # With --set trace_state=memoryless seeds 1 and 2 reach it (episodes 1200, 1260) and seed 0
 # does not, but none holds it (learning_mujoco6_dec_memoryless_s{0,12}.json).
+# With whole episodes (--set trace_len=0 --set batch_size=16) seeds 0 and 1 reach it
+# (episodes 910, 1710; held 20% and 0%) and seed 2 does not (best 53.06):
+# learning_mujoco6_dec_whole.json.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
