@@ -16,6 +16,12 @@
 # seeds (790-2960 episodes) but does not hold it: learning_bp10_dec_memoryless.json.
 # The reference's own rules (trace_state reference) reach it in 0 of 5 runs, up to 20000
 # episodes, scored with the state carried or memoryless: reference_rule_bp10*.json.
+# With half the hysteresis ramp, 0.1 -> 0.2 (--set hysteresis_start=0.1 --set
+# hysteresis_end=0.2; negative errors weigh 0.01 -> 0.04), it reaches the optimum in 3 of
+# 3 seeds within 8000 episodes under both rules, and again in 3 of 3 fresh seeds (stored:
+# episodes 760-4930; whole: 910-5010), but does not hold it reliably (at 95% in 10-100%
+# of the next 10 evaluations): learning_bp10_dec_stored_h01*.json,
+# learning_bp10_whole_h01*.json. The preset keeps the authors' ramp.
 env: BoxPushing-v0
 backend: abstract
 grid_size: 10
