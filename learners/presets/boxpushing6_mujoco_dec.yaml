@@ -15,6 +15,8 @@
 # With whole episodes (--set trace_len=0 --set batch_size=16) seeds 0 and 1 reach it
 # (episodes 910, 1710; held 20% and 0%) and seed 2 does not (best 53.06):
 # learning_mujoco6_dec_whole.json.
+# With the abstract 10x10 grid's hysteresis 0.1 -> 0.2 it reaches it in 0 of 3 seeds (the
+# robots Stay): learning_mujoco6_dec_h01.json.
 env: BoxPushing-v0
 backend: mujoco
 grid_size: 6
