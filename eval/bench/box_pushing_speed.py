@@ -11,7 +11,7 @@ Per policy (``random``, ``optimal``) at ``--grid-size`` (default 10), in one pro
     the recorded wheel commands of that run replayed open loop from the same start
     states with the physics of one control period (``Simulation.advance``) per update (same
     simulated time, no controllers, no env; :mod:`eval.bench.env_speed`) and the env's
-    CPU time divided by the replay's (goal: <= 1.3).
+    CPU time divided by the replay's (goal: <= 1.2, issue 15).
 
 ``measure(args)`` takes the namespace of ``python -m eval.bench.sim --env BoxPushing-v0``
 (``grid_size``, ``ticks``, ``repeats``).

@@ -9,7 +9,7 @@ Move_to_Target) and with primitive actions under the ``random`` policy, measured
 and ``replay_identical`` are defined there), plus ``captures``: the episodes of a run
 that ended with the target captured.
 
-Goals: ``ticks_per_s >= 300`` and ``mj_step_ratio <= 1.3``.
+Goals: ``ticks_per_s >= 300`` and ``mj_step_ratio <= 1.2`` (issue 15's ratio).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from eval.bench.env_speed import Goals, clocks, measure_env
 from eval.bench.report import check_counts, speed_parser, write_json
 from macmujoco.policies import reference_policy
 
-GOALS = Goals(ticks_per_s=300.0, mj_step_ratio=1.3)
+GOALS = Goals(ticks_per_s=300.0, mj_step_ratio=1.2)
 
 
 def measure(grid_size: int = 10, actions: str = "macro", ticks: int = 300,

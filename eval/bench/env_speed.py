@@ -31,7 +31,7 @@ Figures (:meth:`EnvSpeed.figures`):
     the replay's rate, in decision ticks and in physics steps per CPU second;
 ``mj_step_ratio``
     CPU time in ``env.step`` divided by the replay's CPU time for the same simulated
-    time (goal: <= 1.3);
+    time (goal: <= 1.2, issue 15);
 ``replay_identical``
     whether the replay ended bitwise in the state of the env run (it must: same physics).
 """
@@ -244,7 +244,7 @@ class Goals:
     and env-step to raw-replay CPU time ratio (at most)."""
 
     ticks_per_s: float
-    mj_step_ratio: float = 1.3
+    mj_step_ratio: float = 1.2
 
     def as_dict(self) -> dict[str, float]:
         return {"ticks_per_s": self.ticks_per_s, "mj_step_ratio": self.mj_step_ratio}

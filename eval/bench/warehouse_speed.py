@@ -16,7 +16,10 @@ it ends bitwise in the env's state), plus:
     per macro-action (over every episode of the first timed run): the count and the
     distribution of its duration in ticks (``{ticks: count}``) and by final status.
 
-Goals: ``ticks_per_s >= 150`` and ``mj_step_ratio <= 1.3``.
+``--human-hand`` measures the human's hand(s) given (``mocap``, the env's default, and
+``servo``: :data:`~macmujoco.domains.warehouse.scene.HUMAN_HANDS`), one run each.
+
+Goals (issue 15): ``ticks_per_s >= 300`` and ``mj_step_ratio <= 1.2``.
 """
 
 from __future__ import annotations
@@ -33,9 +36,10 @@ from eval.bench.env_speed import (
     measure_env,
 )
 from eval.bench.report import check_counts, speed_parser, write_json
+from macmujoco.domains.warehouse.scene import HUMAN_HANDS
 from macmujoco.policies import reference_policy
 
-GOALS = Goals(ticks_per_s=150.0, mj_step_ratio=1.3)
+GOALS = Goals(ticks_per_s=300.0, mj_step_ratio=1.2)
 
 
 class _Episodes:
@@ -75,10 +79,12 @@ class _Episodes:
         return table
 
 
-def measure(speed: float = 0.6, ticks: int = 300, repeats: int = 3) -> dict[str, Any]:
+def measure(speed: float = 0.6, ticks: int = 300, repeats: int = 3,
+            human_hand: str = "mocap") -> dict[str, Any]:
     """Figures of one configuration (see the module docstring), measured by
     :func:`eval.bench.env_speed.measure_env` (replaying mocap poses and welds too)."""
-    env = macmujoco.make("WarehouseToolDelivery-v0", turtlebot_speed=speed)
+    env = macmujoco.make("WarehouseToolDelivery-v0", turtlebot_speed=speed,
+                         human_hand=human_hand)
     episodes = _Episodes()
     policy = reference_policy("WarehouseToolDelivery-v0")
     run = measure_env(env, policy, ticks, repeats, inputs=CTRL_MOCAP_WELDS,
@@ -86,7 +92,7 @@ def measure(speed: float = 0.6, ticks: int = 300, repeats: int = 3) -> dict[str,
     clocks_s = clocks(env.sim)
     env.close()
     return {
-        "turtlebot_speed": speed, "ticks": ticks, "policy": policy,
+        "turtlebot_speed": speed, "human_hand": human_hand, "ticks": ticks, "policy": policy,
         "episodes": run.episodes, "tools_delivered": episodes.delivered,
         "episode_returns": episodes.returns, "clocks_s": clocks_s,
         **run.figures(), "durations": episodes.table(),
@@ -104,6 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = speed_parser("python -m eval.bench.warehouse_speed", __doc__, ticks=200)
     p.add_argument("--speed", type=float, nargs="+", default=[0.6],
                    help="TurtleBot speed(s) in m/s (default 0.6)")
+    p.add_argument("--human-hand", nargs="+", choices=HUMAN_HANDS, default=["mocap"],
+                   help="the human's hand(s) (default mocap, the env's default)")
     return p
 
 
@@ -111,10 +119,11 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     check_counts(args)
     results = GOALS.results()
-    for speed in args.speed:
-        r = measure(speed, args.ticks, args.repeats)
+    for speed, hand in ((v, h) for v in args.speed for h in args.human_hand):
+        r = measure(speed, args.ticks, args.repeats, hand)
         results["runs"].append(r)
-        print(f"WarehouseToolDelivery-v0 mujoco v={speed:g} m/s (scripted): " + GOALS.summary(
+        print(f"WarehouseToolDelivery-v0 mujoco v={speed:g} m/s, {hand} hand (scripted): "
+              + GOALS.summary(
             r, f"{r['tools_delivered']} tools delivered in {r['episodes']} episodes, "
                f"returns {r['episode_returns']}"))
         for name, row in r["durations"].items():

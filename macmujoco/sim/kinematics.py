@@ -30,6 +30,9 @@ from macmujoco.sim.geometry import vec_norm
 
 def as_vector(value: object, n: int, name: str) -> np.ndarray:
     """``value`` as a finite float64 vector of length ``n``, else a ValueError naming it."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,) \
+            and math.isfinite(value.dot(value)):
+        return value  # the IK loop's usual case: a finite float64 vector already
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -73,6 +76,27 @@ def _rotation_error(out: np.ndarray, target_quat: np.ndarray, current_quat: np.n
     if dq[0] < 0.0:  # shortest way round
         np.negative(dq, out=dq)
     mujoco.mju_quat2Vel(out, dq, 1.0)
+
+
+try:  # numpy's own gufunc behind np.linalg.solve (the same LAPACK gesv, so the same
+    # numbers) without the wrapper's argument checks (half its ~6 us a call)
+    from numpy.linalg import _umath_linalg as _linalg_gufuncs
+
+    _SOLVE1 = _linalg_gufuncs.solve1
+except (ImportError, AttributeError):  # pragma: no cover - a numpy without it
+    _SOLVE1 = None
+
+
+def _solve_linear(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for a float64 square ``a`` and vector ``b``: the same
+    result bit for bit, through the gufunc directly when it is there; a singular ``a``
+    (a non-finite result) goes through ``np.linalg.solve`` so that it raises as there."""
+    if _SOLVE1 is not None:
+        with np.errstate(all="ignore"):  # a singular a: NaNs here, the error below
+            x = _SOLVE1(a, b, signature="dd->d")
+        if math.isfinite(x.dot(x)):
+            return x
+    return np.linalg.solve(a, b)
 
 
 def _as_slice(index: np.ndarray) -> slice | np.ndarray:
@@ -239,7 +263,7 @@ class ArmChain:
             # towards the rest posture (keeps the elbow sensible); both in one solve:
             # J+ e + (I - J+ J) v = v + J^T (J J^T + l^2 I)^-1 (e - J v)
             v = posture_gain * (self.rest - q)
-            dq = v + jac.T @ np.linalg.solve(jac @ jac.T + eye_rows, err - jac @ v)
+            dq = v + jac.T @ _solve_linear(jac @ jac.T + eye_rows, err - jac @ v)
             step = float(np.abs(dq).max())
             if step > max_step:
                 dq *= max_step / step

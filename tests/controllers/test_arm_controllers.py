@@ -14,7 +14,13 @@ from macmujoco.controllers import controller_class
 from macmujoco.controllers.arm import Grasp, PassToBasket, PickPlace, Place, ReachPose
 from macmujoco.domains.warehouse.tool_table import TOOLS, table_scene
 from macmujoco.sim.fetch import reset_with_fetch, top_down_quat
-from macmujoco.sim.kinematics import JointTrajectory, PathTrajectory, TimeScaling
+from macmujoco.sim.kinematics import (
+    JointTrajectory,
+    PathTrajectory,
+    TimeScaling,
+    _solve_linear,
+    as_vector,
+)
 from macmujoco.sim.scenes import make_scene
 from macmujoco.status import Status
 
@@ -57,6 +63,30 @@ def test_ik_reaches_targets_accurately(hammer):
         assert np.all(res.q >= f.chain.lower - 1e-9) and np.all(res.q <= f.chain.upper + 1e-9)
     # the simulation's own state is untouched by IK (scratch MjData)
     assert np.allclose(f.arm_q(), sim.data.qpos[f.arm_qpos_adr])
+
+
+def test_ik_linear_solve_and_vector_checks_match_numpy():
+    """The IK loop's shortcuts give numpy's numbers bit for bit: ``_solve_linear`` is
+    ``np.linalg.solve`` (and raises as it does on a singular matrix); ``as_vector``
+    returns a valid float64 vector itself and still refuses NaN, inf and bad shapes."""
+    rng = np.random.default_rng(0)
+    for rows in (3, 6):
+        for _ in range(200):
+            jac = rng.normal(size=(rows, 7))
+            a = jac @ jac.T + np.eye(rows) * 4e-4
+            b = rng.normal(size=rows)
+            assert np.array_equal(_solve_linear(a, b), np.linalg.solve(a, b))
+    with pytest.raises(np.linalg.LinAlgError):
+        _solve_linear(np.zeros((3, 3)), np.ones(3))
+    v = np.array([0.1, 0.2, 0.3])
+    assert as_vector(v, 3, "p") is v
+    for bad, match in ((np.array([0.1, np.nan, 0.3]), "finite"), (np.array([np.inf, 0, 0]), "finite"),
+                       (np.zeros(4), "shape"), ([0.1, 0.2, 0.3], None)):
+        if match is None:
+            assert np.array_equal(as_vector(bad, 3, "p"), v)
+        else:
+            with pytest.raises(ValueError, match=match):
+                as_vector(bad, 3, "p")
 
 
 def test_trajectories_respect_joint_limits():

@@ -25,15 +25,19 @@ CONTACT_GAP = 0.1765
 
 
 def scaled_scene(box_mass: float = 1.0, box_friction: float = 1.0, robot_mass: float = 1.0,
-                 grid_size: int = 6) -> Any:
+                 grid_size: int = 6, physics_timestep: float | None = None) -> Any:
     """A MuJoCo Box Pushing env, reset with seed 0, with the big box's mass and inertia
     times ``box_mass``, its sliding friction times ``box_friction`` and both robots'
-    masses and inertias times ``robot_mass`` (the model is changed in place)."""
+    masses and inertias times ``robot_mass`` (the model is changed in place).
+    ``physics_timestep`` (s): another physics step than the scene's default, also one
+    outside the validated ones (a probe of what a larger step does; it warns)."""
     for name, v in (("box_mass", box_mass), ("box_friction", box_friction),
                     ("robot_mass", robot_mass)):
         if not v > 0:
             raise ValueError(f"{name}={v!r} must be a positive factor")
-    env = BoxPushingEnv(grid_size=grid_size)
+    clock = {} if physics_timestep is None else {"physics_timestep": physics_timestep,
+                                                 "allow_unvalidated_timestep": True}
+    env = BoxPushingEnv(grid_size=grid_size, **clock)
     env.reset(seed=0)
     m, world = env.sim.model, env.world
     big = world._big_body

@@ -84,6 +84,16 @@ def _detour(px: float, py: float, wx: float, wy: float, ox: float, oy: float,
     return ox + k * dx, oy + k * dy
 
 
+def _nearest(points: tuple[tuple[float, float], ...], x: float, y: float) -> int:
+    """Index of the point nearest (x, y) (the first of equally near ones, as ``min``)."""
+    best, k = math.inf, 0
+    for i, (px, py) in enumerate(points):
+        d = (px - x) ** 2 + (py - y) ** 2
+        if d < best:
+            best, k = d, i
+    return k
+
+
 class ChaseTarget(GoToPose):
     """Move_to_Target for one TurtleBot (see the module docstring).
 
@@ -113,6 +123,7 @@ class ChaseTarget(GoToPose):
         self.teammate = teammate
         self.puck = puck
         self.arena = float(arena)
+        self._goal_slots = self._slots()
         self.reach = float(reach)
         self.slip = (0.0, 0.0)
         self.goal_dist = math.inf
@@ -122,6 +133,7 @@ class ChaseTarget(GoToPose):
         g = (float(goal[0]), float(goal[1]))
         if g != self.cell_goal:
             self.cell_goal = g
+            self._goal_slots = self._slots()
             self._progress.reset(math.inf, self.sim.data.time)
 
     def set_slip(self, dx: float, dy: float) -> None:
@@ -132,8 +144,9 @@ class ChaseTarget(GoToPose):
         super()._begin(sim)
         self._progress.reset(math.inf, sim.data.time)
 
-    def _slots(self) -> list[tuple[float, float]]:
-        """The approach slots of the current goal that lie inside the walls."""
+    def _slots(self) -> tuple[tuple[float, float], ...]:
+        """The approach slots of the current goal that lie inside the walls (computed
+        when the goal changes, kept in ``_goal_slots``)."""
         gx, gy = self.cell_goal
         lo, hi = WALL_MARGIN, self.arena - WALL_MARGIN
         out = []
@@ -141,16 +154,16 @@ class ChaseTarget(GoToPose):
             sx, sy = gx + SLOT_RADIUS * dx, gy + SLOT_RADIUS * dy
             if lo <= sx <= hi and lo <= sy <= hi:
                 out.append((sx, sy))
-        return out
+        return tuple(out)
 
     def _waypoint(self, x: float, y: float) -> tuple[float, float]:
         gx, gy = self.cell_goal
-        slots = self._slots()
+        slots = self._goal_slots
         qx, qy, _ = self.teammate.localise()
         if len(slots) > 1 and math.hypot(qx - gx, qy - gy) < TEAMMATE_NEAR:
-            taken = min(slots, key=lambda s: (s[0] - qx) ** 2 + (s[1] - qy) ** 2)
-            slots.remove(taken)
-        wx, wy = min(slots, key=lambda s: (s[0] - x) ** 2 + (s[1] - y) ** 2)
+            k = _nearest(slots, qx, qy)  # the teammate's slot is taken
+            slots = slots[:k] + slots[k + 1:]
+        wx, wy = slots[_nearest(slots, x, y)]
         w = _detour(x, y, wx, wy, qx, qy, TEAMMATE_CLEARANCE)
         if w is None:
             tx, ty = self.puck()

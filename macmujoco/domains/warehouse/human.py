@@ -141,6 +141,8 @@ class Human:
             d.mocap_pos[self._hand_mocap] = self.rest
         for w in self._weld:
             d.eq_active[w] = 0
+        #: the hand position (bytes) the forearm was last pointed at (None: place it)
+        self._forearm_for: bytes | None = None
         self._place_forearm()
 
     # --------------------------------------------------------------- per tick
@@ -312,9 +314,15 @@ class Human:
         d.eq_active[w] = 1
 
     def _place_forearm(self) -> None:
-        """Point the forearm capsule from the shoulder to the hand (visual only)."""
+        """Point the forearm capsule from the shoulder to the hand (visual only). Its
+        pose is a function of the hand position alone, so while the hand rests it is
+        left as it is (every saved state has it pointing at that state's hand)."""
         d = self.sim.data
         hand = self.hand_position()
+        key = hand.tobytes()
+        if key == self._forearm_for:
+            return
+        self._forearm_for = key
         v = hand - self.shoulder
         length = vec_norm(v)
         # the capsule spans z in [-0.5, 0] of its body: turn the body's z axis from the

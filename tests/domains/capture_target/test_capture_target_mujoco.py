@@ -11,6 +11,7 @@ from bitwise import bitwise_equal
 
 import macmujoco
 from eval.bench import capture_target_speed
+from macmujoco.domains.capture_target.macros import SLOT_RADIUS, ChaseTarget, _nearest
 from macmujoco.domains.capture_target.mujoco_env import TARGET_BLOCK, CaptureTargetEnv
 from macmujoco.domains.capture_target.scene import CELL, PUCK_RADIUS, cell_centre
 from macmujoco.errors import EpisodeOverError
@@ -379,6 +380,24 @@ def test_render_frames_show_the_scene() -> None:
     assert not np.array_equal(env.render(), frame)
     env.close()
     assert macmujoco.make("CaptureTarget-v0", grid_size=4).render() is None
+
+
+def test_approach_slots_follow_the_goal_and_ties_keep_the_first(macro4: CaptureTargetEnv) -> None:
+    """Move_to_Target's approach slots are recomputed when the goal moves (two in a
+    corner, four in the middle), and the nearest slot is the first of equally near
+    ones, as ``min`` picks it."""
+    assert _nearest(((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0)), 0.0, 0.0) == 0
+    assert _nearest(((1.0, 0.0), (0.0, 1.0)), 0.1, 0.9) == 1
+    env = macro4
+    env.reset(seed=0)
+    corner, middle = cell_centre(0, 0), cell_centre(1, 2)
+    c = ChaseTarget(env.robots[0], corner, teammate=env.robots[1], puck=env.target.position,
+                    arena=env.arena, reach=env.capture_radius, max_duration=5.0).start(env.sim)
+    assert c._goal_slots == c._slots() and len(c._goal_slots) == 2
+    c.retarget(middle)
+    assert c._goal_slots == c._slots() and len(c._goal_slots) == 4
+    assert all(abs(math.hypot(x - middle[0], y - middle[1]) - SLOT_RADIUS) < 1e-12
+               for x, y in c._goal_slots)
 
 
 # ------------------------------------------------------------------ benchmark

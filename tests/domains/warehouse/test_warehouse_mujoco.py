@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -491,6 +492,59 @@ def test_the_servo_hand_keeps_the_scripted_reward_ticks():
         ticks[hand] = [t for t, v in enumerate(rewards) if v > 50]
         env.close()
     assert ticks["servo"] == ticks["mocap"] and len(ticks["mocap"]) == 3, ticks
+
+
+def test_the_forearm_points_at_the_hand_after_every_control_period():
+    """The forearm (visual only) is placed again only when the hand has moved; after
+    every control period, and after a state is put back, it still points from the
+    shoulder to the hand exactly as a fresh placement would put it."""
+    env = macmujoco.make("WarehouseToolDelivery-v0", horizon=40)
+    h, d = env.human, env.sim.data
+    fore = h._fore_mocap
+    seen = {"periods": 0, "resting": 0}
+    last = [None]
+
+    def check(_sim) -> None:
+        hand = h.hand_position()
+        z = -(hand - h.shoulder) / np.linalg.norm(hand - h.shoulder)
+        quat = np.empty(4)
+        mujoco.mju_quatZ2Vec(quat, z)
+        assert np.array_equal(d.mocap_pos[fore], hand + 0.5 * z)
+        assert np.array_equal(d.mocap_quat[fore], quat)
+        seen["periods"] += 1
+        seen["resting"] += last[0] is not None and np.array_equal(last[0], hand)
+        last[0] = hand
+
+    env.sim.control_hooks.append(check)
+    policy = WarehouseScripted(env)
+    obs, infos = env.reset(seed=0)
+    saved = None
+    while env.agents:
+        if env.sim.tick == 12:
+            saved = env.sim.get_state()
+        obs, _, _, _, infos = env.step(policy.act(obs, infos))
+    env.sim.set_state(saved)  # a state of another moment: the hand and forearm with it
+    last[0] = None
+    env.sim.step_control()
+    env.close()
+    assert seen["periods"] > 300 and seen["resting"] > 50, seen
+
+
+def test_speed_benchmark_measures_each_human_hand(tmp_path):
+    """``eval.bench.warehouse_speed --human-hand mocap servo``: one run per hand, each
+    with its replay ending bitwise in the env's state, against issue 15's goals."""
+    import json
+
+    from eval.bench import warehouse_speed
+
+    out = tmp_path / "speed.json"
+    assert warehouse_speed.main(["--ticks", "3", "--repeats", "1", "--human-hand", "mocap",
+                                 "servo", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["goals"] == {"ticks_per_s": 300.0, "mj_step_ratio": 1.2}
+    assert [r["human_hand"] for r in res["runs"]] == ["mocap", "servo"]
+    for r in res["runs"]:
+        assert r["replay_identical"] is True and r["ticks"] == 3 and r["ticks_per_s"] > 0
 
 
 def test_bad_human_hand():
