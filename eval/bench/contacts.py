@@ -9,6 +9,10 @@ episodes (seeds 0, 1, ...), checked after every control update's physics:
     and the objects it drives into, so such a tilt is an artefact;
 ``deep``
     episodes with a contact deeper than ``--max-depth`` m (0.01) between any two geoms;
+``robot_deep``
+    of those, episodes with such a contact involving a robot's geom (TurtleBot or
+    Fetch: the robot-robot and robot-object contacts issue 15 names), with
+    ``worst_robot_depth_m`` the deepest robot contact seen;
 ``unstable``
     episodes with a :class:`~macmujoco.errors.SimulationInstabilityError` (MuJoCo
     warnings such as ``mjWARN_BADQACC``, non-finite accelerations), which the env ends
@@ -44,8 +48,10 @@ class _Watch:
 
     def __init__(self, sim: Any) -> None:
         self.robots = [r for r in sim.robots.values() if r.kind == "turtlebot"]
+        self.robot_geoms = frozenset().union(*(r.geom_ids for r in sim.robots.values()))
         self.tilt = 0.0
         self.depth = 0.0
+        self.robot_depth = 0.0  # the deepest contact involving a robot's geom (m)
         self.pair = ("", "")  # names of the geoms of the deepest contact
 
     def __call__(self, sim: Any) -> None:
@@ -56,11 +62,17 @@ class _Watch:
         d = sim.data
         n = d.ncon
         if n:
-            k = int(d.contact.dist[:n].argmin())
-            deepest = -float(d.contact.dist[k])
+            dist = d.contact.dist[:n]
+            k = int(dist.argmin())
+            deepest = -float(dist[k])
             if deepest > self.depth:
                 self.depth = deepest
                 self.pair = tuple(sim.model.geom(int(g)).name for g in d.contact.geom[k])
+            if deepest > self.robot_depth:  # only then can a robot contact beat it
+                mine = self.robot_geoms
+                for (a, b), depth in zip(d.contact.geom[:n].tolist(), (-dist).tolist()):
+                    if depth > self.robot_depth and (a in mine or b in mine):
+                        self.robot_depth = depth
 
 
 def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float = 30.0,
@@ -74,8 +86,9 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
     env = macmujoco.make(env_id, **kwargs)
     policy = make_policy("random", env)
     out = {"env": env_id, **kwargs, "physics_timestep": env.sim.physics_timestep,
-           "episodes": 0, "ticks": 0, "tilted": 0, "deep": 0, "unstable": 0,
-           "worst_tilt_deg": 0.0, "worst_depth_m": 0.0, "deep_seeds": []}
+           "episodes": 0, "ticks": 0, "tilted": 0, "deep": 0, "robot_deep": 0, "unstable": 0,
+           "worst_tilt_deg": 0.0, "worst_depth_m": 0.0, "worst_robot_depth_m": 0.0,
+           "deep_seeds": []}
     t0 = time.process_time()
     for seed in range(episodes):
         if time.process_time() - t0 > max_seconds:
@@ -101,6 +114,8 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
         if watch.depth > max_depth:
             out["deep"] += 1
             out["deep_seeds"].append([seed, round(watch.depth, 4), *watch.pair])
+        out["robot_deep"] += watch.robot_depth > max_depth
+        out["worst_robot_depth_m"] = max(out["worst_robot_depth_m"], watch.robot_depth)
         out["worst_tilt_deg"] = max(out["worst_tilt_deg"], tilt)
         out["worst_depth_m"] = max(out["worst_depth_m"], watch.depth)
         out["episodes"] += 1
