@@ -101,8 +101,8 @@ def main(argv: list[str] | None = None) -> None:
                          + (f" --physics-timestep {dt}" if dt is not None else "")
                          + (f" --json {args.json}" if args.json else ""),
               "machine": platform.platform(), "mujoco": mujoco.__version__,
-              "seconds": args.seconds, "physics_timestep": dt if dt is not None else 0.01, "goals": {"alone_m": ALONE_M, "turn_deg": TURN_DEG,
-                                                 "two_m": TWO_M},
+              "seconds": args.seconds, "physics_timestep": 0.01 if dt is None else dt,
+              "goals": {"alone_m": ALONE_M, "turn_deg": TURN_DEG, "two_m": TWO_M},
               "results": rows, "cpu_s": round(time.process_time() - t0, 1)}
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -44,6 +44,7 @@ import numpy as np
 import macmujoco
 from eval.bench.report import header, write_json
 from macmujoco.domains.warehouse.scene import TOOL_PREFIXES
+from macmujoco.sim.robots import in_subtree
 
 #: where the tools fall (m): open floor between the TurtleBots' start poses and the bench
 SPOT = (4.5, 1.0)
@@ -57,14 +58,26 @@ TIMESTEPS = (0.01, 0.005)
 G = 9.81
 
 
+def _half_height(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    """Half of geom ``g``'s extent along world z (m): exact for boxes, spheres,
+    capsules and cylinders, the bounding sphere for other shapes."""
+    size, t = m.geom_size[g], int(m.geom_type[g])
+    up = d.geom_xmat[g].reshape(3, 3)[2]  # world z in the geom's frame
+    if t == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(np.abs(up) @ size)
+    if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return float(size[0])
+    if t in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+        c = abs(float(up[2]))  # the axis is the geom's z
+        disc = float(size[0]) * (1.0 if t == mujoco.mjtGeom.mjGEOM_CAPSULE
+                                 else math.sqrt(max(0.0, 1.0 - c * c)))
+        return c * float(size[1]) + disc
+    return float(m.geom_rbound[g])
+
+
 def _lowest_point(m: mujoco.MjModel, d: mujoco.MjData, geoms: frozenset[int]) -> float:
-    """Lowest z (m) of the boxes ``geoms`` (their world-frame corners)."""
-    low = math.inf
-    for g in geoms:
-        half = m.geom_size[g]
-        extent = np.abs(d.geom_xmat[g].reshape(3, 3)[2]) @ half  # half height in z
-        low = min(low, float(d.geom_xpos[g][2]) - float(extent))
-    return low
+    """Lowest z (m) of ``geoms``."""
+    return min(float(d.geom_xpos[g][2]) - _half_height(m, d, g) for g in geoms)
 
 
 def drop(tool: int, height: float, physics_timestep: float = 0.01) -> tuple[float, float]:
@@ -78,9 +91,9 @@ def drop(tool: int, height: float, physics_timestep: float = 0.01) -> tuple[floa
     sim = env.sim
     m, d = sim.model, sim.data
     prefix = TOOL_PREFIXES[tool]
-    geoms = env.human._tool_geoms[tool]
     floor = sim.index.id("geom", "floor")
     body = sim.index.id("body", f"{prefix}/")
+    geoms = frozenset(g for g in range(m.ngeom) if in_subtree(m, int(m.geom_bodyid[g]), body))
     dof = int(m.jnt_dofadr[m.body_jntadr[body]])
     sim.set_free_pose(prefix, SPOT[0], SPOT[1], env.layout.tool_yaw, z=0.0)
     sim.set_free_pose(prefix, SPOT[0], SPOT[1], env.layout.tool_yaw,
