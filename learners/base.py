@@ -149,6 +149,9 @@ class Learner(abc.ABC):
         self.stores_state = self.trace_len > 0 and self.trace_state == "stored"
         #: every decision from the zero state (acting and training).
         self.memoryless = self.trace_state == "memoryless"
+        #: the squeezed sequences of a batch are at least this many steps (a seed batch
+        #: fixes it, see :mod:`learners.seed_batch`; 0: as long as the batch needs)
+        self.squeeze_width = 0
         #: exploring decisions (epsilon > 0) from the zero state ("reference" rule).
         self.explores_memoryless = self.trace_state == "reference"
         act_seed, replay_seed, init_seed = np.random.SeedSequence(int(cfg.seed)).generate_state(3)
@@ -249,6 +252,11 @@ class Learner(abc.ABC):
     def batch(self) -> dict[str, Any]:
         """A sampled batch of traces, squeezed (see the algorithm's ``squeeze``)."""
         return self.squeeze(self.replay.sample(self.batch_size, self.trace_len))
+
+    def squeeze_steps(self) -> int:
+        """The fewest kept ticks of a squeezed batch: ``burn_in + 1``, or
+        :attr:`squeeze_width` where that is more."""
+        return max(self.burn_in + 1, self.squeeze_width)
 
     @abc.abstractmethod
     def squeeze(self, tb: TickBatch) -> dict[str, Any]:

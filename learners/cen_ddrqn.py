@@ -165,7 +165,7 @@ class CenDDRQN(Learner):
         ``act`` (joint index), ``ret`` (joint r^c), ``tau``, ``boot``, ``allowed_next``
         [B, K, J] (eq. 6 or eq. 5 restriction), ``valid``, ``row`` (ring rows, numpy),
         and ``h0``, the start state of each sequence (None = zero)."""
-        pos, valid = squeeze_positions(tb.closed.any(-1), self.burn_in + 1)
+        pos, valid = squeeze_positions(tb.closed.any(-1), self.squeeze_steps())
         x = squeezed_inputs(tb.obs, tb.next_obs, pos)
         act = take(tb.act, pos)                       # [B, K, N]
         done = take(tb.done, pos)                     # [B, K, N]

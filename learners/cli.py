@@ -146,8 +146,13 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2",
                    help="also sweep a config field over these values (repeatable: the "
                         "product), e.g. --grid lr=1e-3,6e-4 --grid gamma=0.95,0.98")
-    p.add_argument("--launcher", choices=("process", "ray"), default="process",
-                   help="process pool on this machine (default) or Ray tasks")
+    p.add_argument("--launcher", choices=("process", "ray", "batch"), default="process",
+                   help="process pool on this machine (default), Ray tasks, or seed batches "
+                        "(many seeds per process, their arithmetic batched; see "
+                        "docs/SCALING.md)")
+    p.add_argument("--seeds-per-process", type=int_at_least(1), default=None, metavar="S",
+                   help="batch / ray: train S seeds per process as one seed batch (default "
+                        "with --launcher batch: all seeds of a grid point in one batch)")
     p.add_argument("--workers", type=int_at_least(1), default=2,
                    help="parallel runs on this machine (default 2; with --address the "
                         "cluster's CPUs decide)")

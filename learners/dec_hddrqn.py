@@ -126,7 +126,7 @@ class DecHDDRQN(Learner):
         def agent_major(a: np.ndarray) -> np.ndarray:   # [B, L, G, ...] -> [G*B, L, ...]
             return np.moveaxis(a, 2, 0).reshape(G * B, L, *a.shape[3:])
 
-        pos, valid = squeeze_positions(agent_major(tb.closed), self.burn_in + 1)
+        pos, valid = squeeze_positions(agent_major(tb.closed), self.squeeze_steps())
         obs = agent_major(_split_pad(tb.obs, rp.obs_slices, nets.in_dim))
         next_obs = agent_major(_split_pad(tb.next_obs, rp.obs_slices, nets.in_dim))
         act = take(agent_major(tb.act), pos)

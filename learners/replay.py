@@ -224,7 +224,8 @@ class EpisodeReplay:
         return self._live
 
     # ----------------------------------------------------------------- sampling
-    def sample(self, batch: int, trace_len: int) -> TickBatch | None:
+    def sample(self, batch: int, trace_len: int, width: int | None = None
+               ) -> TickBatch | None:
         """``batch`` traces of ``trace_len`` consecutive ticks (0: whole episodes).
 
         Every stored tick is covered by the same number of trace windows: a window's
@@ -233,6 +234,8 @@ class EpisodeReplay:
         the first and last ticks of an episode (the start decision, the final reward) are
         sampled as often as the middle ones. Whole episodes are uniform over episodes.
         All agents see the same window (concurrent sampling). None if nothing is stored.
+        ``width``: the batch's columns (at least the longest trace; default: the longest
+        trace drawn), so that a seed batch's shapes do not depend on what was drawn.
         """
         eps = self._episodes()
         if len(eps) == 0:
@@ -248,10 +251,11 @@ class EpisodeReplay:
             first = k - (ends[e_i] - (lens[e_i] + L - 1)) - (L - 1)
             start = np.maximum(first, 0)
             stop = np.minimum(first + L, lens[e_i])
+            L = L if width is None else int(width)
         else:
             e_i = self.rng.integers(len(eps), size=batch)
             e = eps[e_i]
-            L = int(lens[e_i].max())
+            L = int(lens[e_i].max()) if width is None else int(width)
             start = np.zeros(batch, np.int64)
             stop = lens[e_i]
         return self.windows(e, start, stop, L)

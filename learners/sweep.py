@@ -8,6 +8,12 @@ settings and ``seed=s`` into ``out/seed_<s>`` (no grid) or ``out/<point>/seed_<s
   torch thread each: ``OMP_NUM_THREADS=1`` is set before torch is imported and
   ``torch.set_num_threads(cfg.torch_threads)`` by the loop); ``workers=1`` trains in
   this process.
+* ``batch``: the seeds of each grid point are trained ``seeds_per_process`` at a time as
+  seed batches (:mod:`learners.seed_batch`: one process trains S independent runs,
+  batching their arithmetic), the batches in a pool of ``workers`` processes (1: in
+  this process). ``ray`` with ``seeds_per_process`` S > 1 makes each Ray task a batch.
+  A batch writes the same ``seed_<s>`` directories; its runs follow the synchronous
+  rounds rule (one episode per run per round, see :mod:`learners.seed_batch`).
 * ``ray``: each run is one Ray task declaring ``cpus_per_run`` CPUs. Without an
   ``address`` the sweep starts its own local Ray instance with ``workers * cpus_per_run``
   CPUs (no dashboard, warnings only) and stops it at the end; with ``address`` (e.g.
@@ -56,7 +62,7 @@ from learners.config import Config, parse_override
 if TYPE_CHECKING:
     from learners.train import Output
 
-LAUNCHERS = ("process", "ray")
+LAUNCHERS = ("process", "ray", "batch")
 #: config fields a resumed or skipped run may differ in from the asked config.
 FREE_FIELDS = ("episodes", "checkpoint_every", "checkpoint_minutes")
 
@@ -233,7 +239,8 @@ def sweep(cfg: Config, seeds: Sequence[int], out: str | Path, *, workers: int = 
           outputs: Mapping[str, Output] | None = None, progress: bool = True,
           grid: Sequence[tuple[str, list[str]]] = (), launcher: str = "process",
           address: str | None = None, cpus_per_run: float = 1,
-          max_retries: int = 3, keep_checkpoints: int = 2) -> SweepResult:
+          max_retries: int = 3, keep_checkpoints: int = 2,
+          seeds_per_process: int | None = None) -> SweepResult:
     """Train ``cfg`` for every grid point and seed (see :func:`plan`), each finished run
     running ``outputs`` (see :meth:`learners.train.Trainer.train`).
 
@@ -243,6 +250,9 @@ def sweep(cfg: Config, seeds: Sequence[int], out: str | Path, *, workers: int = 
     its worker or node is lost. ``keep_checkpoints``: newest checkpoint files kept per
     run (0: all; the report's best-checkpoint metric chooses among them).
     A failed run is reported (``SweepResult.failed``, a line on stderr) and the others go on.
+    ``seeds_per_process`` S (``batch`` launcher, default all seeds of a grid point in one
+    batch; ``ray``: S > 1 makes each task a batch): the seeds are taken S at a time, in
+    the order given, per grid point. A batch's runs fail or finish together.
     """
     if launcher not in LAUNCHERS:
         raise ValueError(f"launcher {launcher!r} must be one of {LAUNCHERS}")
@@ -255,8 +265,18 @@ def sweep(cfg: Config, seeds: Sequence[int], out: str | Path, *, workers: int = 
                          "must be >= 0")
     if address is not None and launcher != "ray":
         raise ValueError("an address is only for the ray launcher (--launcher ray)")
+    batches = _check_batching(launcher, seeds, seeds_per_process, keep_checkpoints)
     out = Path(out).resolve()  # absolute: Ray workers may run in another directory
     runs = plan(cfg, seeds, out, grid)
+    if batches:
+        from learners.seed_batch import check_batch
+        groups = _groups(runs, batches)
+        for g in groups:
+            check_batch([runs[i].cfg for i in g])   # unbatchable options fail here
+        return _sweep_batches(runs, groups, out, cfg, outputs=outputs, progress=progress,
+                              launcher=launcher, address=address, workers=workers,
+                              cpus_per_run=cpus_per_run, max_retries=max_retries,
+                              keep_checkpoints=keep_checkpoints)
     out.mkdir(parents=True, exist_ok=True)
     cfg.to_yaml(out / "sweep_config.yaml")
     jobs = [(r.cfg.to_dict(), str(r.run_dir), outputs, keep_checkpoints) for r in runs]
@@ -294,10 +314,103 @@ def sweep(cfg: Config, seeds: Sequence[int], out: str | Path, *, workers: int = 
     return result
 
 
+def _check_batching(launcher: str, seeds: Sequence[int], per_process: int | None,
+                    keep_checkpoints: int) -> int:
+    """The seeds per batch (0: no batches) of a sweep, or ValueError for bad input."""
+    if len(set(seeds)) != len(seeds) or any(int(s) < 0 for s in seeds):
+        raise ValueError(f"seeds {list(seeds)} must be distinct non-negative integers")
+    if per_process is None:
+        return len(seeds) if launcher == "batch" else 0
+    if isinstance(per_process, bool) or int(per_process) != per_process or per_process < 1:
+        raise ValueError(f"seeds_per_process={per_process!r} must be an integer >= 1")
+    if per_process > len(seeds):
+        raise ValueError(f"seeds_per_process={per_process} is more than the {len(seeds)} "
+                         f"seeds given ({list(seeds)})")
+    if launcher == "process":
+        raise ValueError("seeds_per_process is for --launcher batch or ray (got process)")
+    if keep_checkpoints == 1:
+        raise ValueError("a seed batch keeps at least 2 checkpoints per run (a kill between "
+                         "two runs' checkpoints resumes from the previous one); got "
+                         "keep_checkpoints=1")
+    return int(per_process) if (launcher == "batch" or per_process > 1) else 0
+
+
+def _groups(runs: list[SweepRun], size: int) -> list[list[int]]:
+    """Indices of ``runs`` in batches of ``size`` seeds, never across grid points."""
+    by_point: dict[tuple[str, ...], list[int]] = {}
+    for i, r in enumerate(runs):
+        by_point.setdefault(r.point, []).append(i)
+    return [idx[k:k + size] for idx in by_point.values() for k in range(0, len(idx), size)]
+
+
+def _sweep_batches(runs: list[SweepRun], groups: list[list[int]], out: Path, cfg: Config, *,
+                   outputs: Mapping[str, Output] | None, progress: bool, launcher: str,
+                   address: str | None, workers: int, cpus_per_run: float,
+                   max_retries: int, keep_checkpoints: int) -> SweepResult:
+    """:func:`sweep` with seed batches: one job per group of runs."""
+    from learners.seed_batch import train_batch
+
+    out.mkdir(parents=True, exist_ok=True)
+    cfg.to_yaml(out / "sweep_config.yaml")
+    result = SweepResult(out, [r.run_dir for r in runs])
+    summaries: dict[int, dict[str, Any]] = {}
+    jobs = [([runs[i].cfg.to_dict() for i in g], [str(runs[i].run_dir) for i in g])
+            for g in groups]
+    kw = {"keep_checkpoints": keep_checkpoints, "outputs": outputs}
+    bar = tqdm(total=len(groups), unit="batch", disable=not progress, desc="sweep (batches)")
+
+    def done(k: int, got: list[dict[str, Any]]) -> None:
+        for i, summary in zip(groups[k], got):
+            summaries[i] = summary
+
+    def failed(k: int, exc: BaseException) -> None:
+        label = ", ".join(runs[i].label for i in groups[k])
+        result.failed.extend(runs[i].label for i in groups[k])
+        print(f"batch [{label}] failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+
+    if launcher == "ray":
+        _ray_runs([(*j, kw) for j in jobs], {}, failed, bar, address=address, workers=workers,
+                  cpus_per_run=cpus_per_run, max_retries=max_retries, task_fn=_batch_job,
+                  on_result=done)
+    elif workers == 1:
+        for k, job in enumerate(jobs):
+            done(k, train_batch(*job, **kw, progress=progress))
+            bar.update(1)
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+            futures = {pool.submit(_batch_job, *job, kw): k for k, job in enumerate(jobs)}
+            for fut in as_completed(futures):
+                k = futures[fut]
+                try:
+                    done(k, fut.result())
+                except Exception as exc:  # report and keep the other batches
+                    failed(k, exc)
+                bar.update(1)
+    bar.close()
+    order = [i for i in range(len(runs)) if i in summaries]
+    result.lines = [_line(runs[i], summaries[i]) for i in order]
+    result.done = [runs[i].run_dir for i in order]
+    result.summaries = [summaries[i] for i in order]
+    return result
+
+
+def _batch_job(cfg_dicts: list[dict[str, Any]], run_dirs: list[str],
+               kw: dict[str, Any]) -> list[dict[str, Any]]:
+    """A batch in a worker process or Ray task (one torch thread, set before torch loads)."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    os.environ.setdefault("MKL_NUM_THREADS", "1")
+    from learners.seed_batch import train_batch
+
+    return train_batch(cfg_dicts, run_dirs, **kw)
+
+
 def _ray_runs(jobs: list[tuple], summaries: dict[int, dict[str, Any]], failed: Any, bar: Any,
               *, address: str | None, workers: int, cpus_per_run: float,
-              max_retries: int) -> None:
-    """Run ``jobs`` (the arguments of :func:`train_seed`) as Ray tasks; see :func:`sweep`."""
+              max_retries: int, task_fn: Any = None, on_result: Any = None) -> None:
+    """Run ``jobs`` (the arguments of ``task_fn``, default :func:`train_seed`) as Ray
+    tasks; see :func:`sweep`. ``on_result(i, value)`` receives each result (default:
+    ``summaries[i] = value``)."""
     try:
         import ray
     except ImportError:
@@ -317,7 +430,7 @@ def _ray_runs(jobs: list[tuple], summaries: dict[int, dict[str, Any]], failed: A
                                  f"(is one running? `ray start --head`): {exc}") from None
     try:
         task = ray.remote(num_cpus=cpus_per_run, max_retries=max_retries,
-                          retry_exceptions=[OSError])(train_seed)
+                          retry_exceptions=[OSError])(task_fn or train_seed)
         refs = {task.remote(*job): i for i, job in enumerate(jobs)}
         pending = list(refs)
         while pending:
@@ -325,7 +438,11 @@ def _ray_runs(jobs: list[tuple], summaries: dict[int, dict[str, Any]], failed: A
             for ref in ready:
                 i = refs[ref]
                 try:
-                    summaries[i] = ray.get(ref)
+                    value = ray.get(ref)
+                    if on_result is None:
+                        summaries[i] = value
+                    else:
+                        on_result(i, value)
                 except Exception as exc:  # the run's own error, or retries used up
                     cause = getattr(exc, "cause", None)
                     failed(i, cause if isinstance(cause, BaseException) else exc)

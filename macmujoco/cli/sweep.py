@@ -54,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     result = sweep(cfg, seeds, out, workers=args.workers, outputs=outputs, grid=grid,
                    launcher=args.launcher, address=args.address,
                    cpus_per_run=args.cpus_per_run, max_retries=args.max_retries,
-                   keep_checkpoints=args.keep_checkpoints, progress=not args.quiet)
+                   keep_checkpoints=args.keep_checkpoints, progress=not args.quiet,
+                   seeds_per_process=args.seeds_per_process)
     if result.done:
         result.curves = plot_runs(result.done, out / "curves.png")
     for line in result.lines:

@@ -178,3 +178,151 @@ class SequentialVectorEnv(VectorMacroEnv):
     def close(self) -> None:
         for e in self.envs:
             e.close()
+
+
+def _of(cls: type[SequentialVectorEnv], envs: Sequence[Any]) -> SequentialVectorEnv:
+    """A :class:`SequentialVectorEnv` over existing MacroEnvs (world w is ``envs[w]``)."""
+    it = iter(envs)
+    return cls(lambda: next(it), len(envs))
+
+
+SequentialVectorEnv.of = classmethod(_of)  # type: ignore[attr-defined]
+
+
+def _subproc_worker(make_env: Callable[[], Any], worlds: int, conn: Any) -> None:
+    """A :class:`SubprocVectorEnv` worker: a SequentialVectorEnv of its worlds, driven by
+    ``(method, args)`` messages until ``close``."""
+    import signal
+    import traceback
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent handles Ctrl-C
+    try:
+        vec = SequentialVectorEnv(make_env, worlds)
+        conn.send(("ok", (vec.possible_agents, vec.state_space, vec.horizon, vec.action_kind,
+                          {a: vec.observation_space(a) for a in vec.possible_agents},
+                          {a: vec.action_space(a) for a in vec.possible_agents})))
+    except BaseException:
+        conn.send(("error", traceback.format_exc()))
+        return
+    while True:
+        try:
+            method, args = conn.recv()
+        except (EOFError, OSError):
+            break
+        if method == "close":
+            break
+        try:
+            conn.send(("ok", getattr(vec, method)(*args)))
+        except BaseException:
+            conn.send(("error", traceback.format_exc()))
+    vec.close()
+
+
+class SubprocVectorEnv(VectorMacroEnv):
+    """:class:`VectorMacroEnv` over ``num_worlds`` worlds spread over ``workers`` spawned
+    processes (contiguous blocks of worlds; each block a :class:`SequentialVectorEnv`),
+    stepped in parallel. ``make_env`` must pickle (a module-level callable). A worker that
+    fails raises RuntimeError with its traceback."""
+
+    def __init__(self, make_env: Callable[[], Any], num_worlds: int, *, workers: int) -> None:
+        import multiprocessing as mp
+
+        for name, v in (("num_worlds", num_worlds), ("workers", workers)):
+            if isinstance(v, bool) or not isinstance(v, INT_TYPES) or v < 1:
+                raise ValueError(f"{name}={v!r} must be an integer >= 1")
+        self.num_worlds = int(num_worlds)
+        K = min(int(workers), self.num_worlds)
+        sizes = [self.num_worlds // K + (k < self.num_worlds % K) for k in range(K)]
+        self._blocks = [sum(sizes[:k]) for k in range(K + 1)]
+        ctx = mp.get_context("spawn")
+        self._conns, self._procs = [], []
+        for k in range(K):
+            parent, child = ctx.Pipe()
+            p = ctx.Process(target=_subproc_worker, args=(make_env, sizes[k], child),
+                            daemon=True)
+            p.start()
+            child.close()
+            self._conns.append(parent)
+            self._procs.append(p)
+        info = [self._recv(k) for k in range(K)][0]
+        (self.possible_agents, self.state_space, self.horizon, self.action_kind,
+         self._obs_spaces, self._act_spaces) = info
+        self.possible_agents = list(self.possible_agents)
+
+    def _recv(self, k: int) -> Any:
+        try:
+            status, value = self._conns[k].recv()
+        except (EOFError, OSError):
+            code = self._procs[k].exitcode
+            raise RuntimeError(f"vector-env worker {k} died (exit code {code})") from None
+        if status == "error":
+            raise RuntimeError(f"vector-env worker {k} failed:\n{value}")
+        return value
+
+    def _call(self, per_worker: list[tuple[str, tuple]]) -> list[Any]:
+        for conn, msg in zip(self._conns, per_worker):
+            conn.send(msg)
+        return [self._recv(k) for k in range(len(self._conns))]
+
+    def _split(self, world: int) -> tuple[int, int]:
+        for k in range(len(self._conns)):
+            if world < self._blocks[k + 1]:
+                return k, world - self._blocks[k]
+        raise AssertionError(world)
+
+    def observation_space(self, agent: str) -> Any:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> Any:
+        return self._act_spaces[agent]
+
+    def reset(self, world_ids: Sequence[int],
+              seeds: Sequence[int | None] | None = None) -> tuple[list[dict], list[dict]]:
+        ids = [self._check_world(w) for w in world_ids]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"world_ids={list(world_ids)!r} lists a world twice")
+        seeds = [None] * len(ids) if seeds is None else list(seeds)
+        if len(seeds) != len(ids):
+            raise ValueError(f"reset got {len(ids)} world ids but {len(seeds)} seeds")
+        K = len(self._conns)
+        local: list[tuple[list[int], list]] = [([], []) for _ in range(K)]
+        for w, s in zip(ids, seeds):
+            k, j = self._split(w)
+            local[k][0].append(j)
+            local[k][1].append(s)
+        got = self._call([("reset", local[k]) for k in range(K)])
+        obs_of, infos_of = {}, {}
+        for k in range(K):
+            for j, o, i in zip(local[k][0], *got[k]):
+                obs_of[self._blocks[k] + j], infos_of[self._blocks[k] + j] = o, i
+        return [obs_of[w] for w in ids], [infos_of[w] for w in ids]
+
+    def step(self, actions: Sequence[dict[str, int] | None]) -> VectorStep:
+        if len(actions) != self.num_worlds:
+            raise ValueError(f"step needs one entry per world ({self.num_worlds}), "
+                             f"got {len(actions)}")
+        b = self._blocks
+        parts = self._call([("step", (list(actions[b[k]:b[k + 1]]),))
+                            for k in range(len(self._conns))])
+        return VectorStep(*(sum((getattr(p, f) for p in parts), [])
+                            for f in ("obs", "rewards", "terminations", "truncations", "infos")),
+                          np.concatenate([p.stepped for p in parts]),
+                          np.concatenate([p.done for p in parts]))
+
+    def ready(self) -> np.ndarray:
+        return np.concatenate(self._call([("ready", ())] * len(self._conns)))
+
+    def active(self) -> np.ndarray:
+        return np.concatenate(self._call([("active", ())] * len(self._conns)))
+
+    def close(self) -> None:
+        for conn in self._conns:
+            try:
+                conn.send(("close", ()))
+            except (OSError, BrokenPipeError):
+                pass
+        for p in self._procs:
+            p.join(5.0)
+            if p.is_alive():
+                p.kill()
+        self._conns, self._procs = [], []
