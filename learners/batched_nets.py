@@ -82,6 +82,7 @@ class StackedNets:
         with torch.random.fork_rng(devices=[]):   # the template's own weights are unused
             self.template = AgentQNets(in_dims, n_actions, **kw).to(first.device)
         self.template.requires_grad_(False)
+        self.template.tanh_by_sigmoid = True
         self.G = self.S * self.per_run
         self.in_dim, self.n_actions = self.template.in_dim, self.template.n_actions
         self.rnn_type = self.template.rnn_type

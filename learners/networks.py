@@ -64,6 +64,12 @@ class RecurrentQNet(nn.Module):
         return self.head(z), hidden
 
 
+def _tanh_by_sigmoid(x: torch.Tensor) -> torch.Tensor:
+    """``tanh(x) = 2 sigmoid(2x) - 1`` (absolute error ~1e-7): this torch build's CPU
+    ``tanh`` is about ten times slower per element than its ``sigmoid``."""
+    return torch.sigmoid(2.0 * x).mul(2.0).sub(1.0)
+
+
 class AgentQNets(nn.Module):
     """``G`` independent recurrent Q-networks (one per agent) evaluated as one module.
 
@@ -92,6 +98,9 @@ class AgentQNets(nn.Module):
         self.G, self.in_dim, self.n_actions = len(in_dims), max(in_dims), max(n_actions)
         self.in_dims, self.agent_actions = list(in_dims), list(n_actions)
         self.rnn_type, self.H = rnn_type, rnn_hidden
+        #: the step loop's tanh as 2 sigmoid(2x) - 1 (set by seed batches, whose many
+        #: slots make the elementwise work count; single runs keep torch.tanh)
+        self.tanh_by_sigmoid = False
         sizes = [self.in_dim, *mlp_sizes]
         self.enc_w = nn.ParameterList()
         self.enc_b = nn.ParameterList()
@@ -146,6 +155,7 @@ class AgentQNets(nn.Module):
         w_ih, b_ih, w_hh, b_hh = weights
         g, b, steps, d = z.shape
         H = self.H
+        tanh = _tanh_by_sigmoid if self.tanh_by_sigmoid else torch.tanh
         gx = torch.baddbmm(b_ih, z.reshape(g, b * steps, d), w_ih).view(g, b, steps, -1)
         if self.rnn_type == "lstm":
             h, c = (z.new_zeros(g, b, H), z.new_zeros(g, b, H)) if hidden is None else hidden
@@ -158,14 +168,14 @@ class AgentQNets(nn.Module):
                 # gate columns i, f, o (sigmoid) then g (tanh): one call per non-linearity
                 sig, cand = torch.baddbmm(xt, h, w_hh).add_(b_hh).split([3 * H, H], -1)
                 i, f, o = torch.sigmoid(sig).chunk(3, -1)
-                c = torch.addcmul(f * c, i, torch.tanh(cand))
-                h = o * torch.tanh(c)
+                c = torch.addcmul(f * c, i, tanh(cand))
+                h = o * tanh(c)
             else:
                 # gate columns r, z (sigmoid) then n: n = tanh(x_n + r * (W_hn h + b_hn))
                 x_rz, x_n = xt.split([2 * H, H], -1)
                 h_rz, h_n = torch.baddbmm(b_hh, h, w_hh).split([2 * H, H], -1)
                 r, u = torch.sigmoid(x_rz + h_rz).chunk(2, -1)
-                n = torch.tanh(torch.addcmul(x_n, r, h_n))
+                n = tanh(torch.addcmul(x_n, r, h_n))
                 h = torch.lerp(n, h, u)          # (1 - u) * n + u * h
             outs.append(h)
         return torch.stack(outs, 2), ((h, c) if self.rnn_type == "lstm" else h)

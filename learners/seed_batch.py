@@ -653,19 +653,12 @@ def train_batch(cfg_dicts: list[dict[str, Any]], run_dirs: list[str], *,
     host = f"{socket.gethostname()}:{os.getpid()}"
     dirs = [Path(d) for d in run_dirs]
     lists = [ckpt.list_checkpoints(d) for d in dirs]
-    from learners.sweep import FREE_FIELDS
+    from learners.sweep import check_same_run
     resumed_at = None
     if any(lists):
         for c, d, lst in zip(cfgs, dirs, lists):
-            if not lst:
-                continue
-            saved = Config.from_dict(ckpt.load(lst[-1][1])["config"]).to_dict()
-            have = {k: v for k, v in saved.items() if k not in FREE_FIELDS}
-            want = {k: v for k, v in c.to_dict().items() if k not in FREE_FIELDS}
-            if have != want:
-                diff = sorted(k for k in want if have.get(k) != want[k])
-                raise ValueError(f"{d} holds a run with another config (differs in {diff}); "
-                                 "use another --out")
+            if lst:
+                check_same_run(d, ckpt.load(lst[-1][1])["config"], c)
         done = [lst[-1][0] if lst else 0 for lst in lists]
         if min(done) >= cfgs[0].episodes:
             out = []

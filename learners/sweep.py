@@ -176,6 +176,17 @@ def plan(cfg: Config, seeds: Sequence[int], out: str | Path,
     return runs
 
 
+def check_same_run(path: Path, saved: dict[str, Any], cfg: Config) -> None:
+    """ValueError unless the run saved in ``path`` (its checkpoint's config ``saved``) is
+    a run of ``cfg`` (up to :data:`FREE_FIELDS`)."""
+    have = {k: v for k, v in Config.from_dict(saved).to_dict().items() if k not in FREE_FIELDS}
+    want = {k: v for k, v in cfg.to_dict().items() if k not in FREE_FIELDS}
+    if have != want:
+        diff = sorted(k for k in want if have.get(k) != want[k])
+        raise ValueError(f"{path} holds a run with another config (differs in {diff}); "
+                         "use another --out")
+
+
 def train_seed(cfg_dict: dict[str, Any], run_dir: str,
                outputs: Mapping[str, Output] | None = None,
                keep_checkpoints: int = 2) -> dict[str, Any]:
@@ -197,13 +208,7 @@ def train_seed(cfg_dict: dict[str, Any], run_dir: str,
     found = ckpt.list_checkpoints(path)
     if found:
         state = ckpt.load(found[-1][1])
-        saved = Config.from_dict(state["config"]).to_dict()
-        have = {k: v for k, v in saved.items() if k not in FREE_FIELDS}
-        want = {k: v for k, v in cfg.to_dict().items() if k not in FREE_FIELDS}
-        if have != want:
-            diff = sorted(k for k in want if have.get(k) != want[k])
-            raise ValueError(f"{path} holds a run with another config (differs in {diff}); "
-                             "use another --out")
+        check_same_run(path, state["config"], cfg)
         c = state["counters"]
         if c["episode"] >= cfg.episodes:
             return {**summary, "episodes": int(c["episode"]),
@@ -296,17 +301,30 @@ def sweep(cfg: Config, seeds: Sequence[int], out: str | Path, *, workers: int = 
             summaries[i] = train_seed(*job)
             bar.update(1)
     else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
-            futures = {pool.submit(train_seed, *job): i for i, job in enumerate(jobs)}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    summaries[i] = fut.result()
-                except Exception as exc:  # report and keep the other runs
-                    failed(i, exc)
-                bar.update(1)
+        _pool_jobs(train_seed, jobs, workers, summaries.__setitem__, failed, bar)
     bar.close()
+    return _finish(result, runs, summaries)
+
+
+def _pool_jobs(fn: Any, jobs: list[tuple], workers: int, done: Any, failed: Any,
+               bar: Any) -> None:
+    """``fn(*job)`` for every job in a pool of ``workers`` spawned processes; each
+    result to ``done(i, value)``, each exception to ``failed(i, exc)`` (the others go on)."""
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                done(i, fut.result())
+            except Exception as exc:  # report and keep the other runs
+                failed(i, exc)
+            bar.update(1)
+
+
+def _finish(result: SweepResult, runs: list[SweepRun],
+            summaries: dict[int, dict[str, Any]]) -> SweepResult:
+    """The summary lines, finished run dirs and summaries, in plan order."""
     order = [i for i in range(len(runs)) if i in summaries]
     result.lines = [_line(runs[i], summaries[i]) for i in order]
     result.done = [runs[i].run_dir for i in order]
@@ -377,22 +395,9 @@ def _sweep_batches(runs: list[SweepRun], groups: list[list[int]], out: Path, cfg
             done(k, train_batch(*job, **kw, progress=progress))
             bar.update(1)
     else:
-        ctx = mp.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
-            futures = {pool.submit(_batch_job, *job, kw): k for k, job in enumerate(jobs)}
-            for fut in as_completed(futures):
-                k = futures[fut]
-                try:
-                    done(k, fut.result())
-                except Exception as exc:  # report and keep the other batches
-                    failed(k, exc)
-                bar.update(1)
+        _pool_jobs(_batch_job, [(*j, kw) for j in jobs], workers, done, failed, bar)
     bar.close()
-    order = [i for i in range(len(runs)) if i in summaries]
-    result.lines = [_line(runs[i], summaries[i]) for i in order]
-    result.done = [runs[i].run_dir for i in order]
-    result.summaries = [summaries[i] for i in order]
-    return result
+    return _finish(result, runs, summaries)
 
 
 def _batch_job(cfg_dicts: list[dict[str, Any]], run_dirs: list[str],

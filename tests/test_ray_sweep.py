@@ -66,6 +66,23 @@ def test_ray_sweep_completes_every_run_and_skips_them_again(cluster, tmp_path):
     assert [rows(d) for d in again.done] == [rows(d) for d in r.done]
 
 
+def test_ray_tasks_train_seed_batches(cluster, tmp_path):
+    """``--launcher ray --seeds-per-process 2``: each task trains a batch of two seeds
+    (:mod:`learners.seed_batch`), the runs those of the same batch in this process."""
+    from learners.seed_batch import SeedBatchTrainer
+
+    out = tmp_path / "sweep"
+    r = sweep(TINY, [0, 1, 2, 3], out, launcher="ray", seeds_per_process=2, progress=False)
+    assert not r.failed and len(r.done) == 4
+    for d in r.done:
+        assert len(rows(d)) == 10 and ckpt.list_checkpoints(d)[-1][0] == 10
+    here = SeedBatchTrainer([TINY.replace(seed=s) for s in (2, 3)],
+                            [tmp_path / "here" / f"seed_{s}" for s in (2, 3)], progress=False)
+    here.train()
+    for s in (2, 3):
+        assert rows(tmp_path / "here" / f"seed_{s}") == rows(out / f"seed_{s}")
+
+
 def test_a_lost_node_costs_only_its_run_which_resumes_elsewhere(cluster, tmp_path):
     c, nodes = cluster
     cfg = TINY.replace(episodes=150, eval_every=10, checkpoint_every=5)

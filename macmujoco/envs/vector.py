@@ -102,6 +102,17 @@ class VectorMacroEnv(abc.ABC):
     def close(self) -> None:
         """Release the worlds' resources."""
 
+    def _check_reset(self, world_ids: Sequence[int], seeds: Sequence[int | None] | None
+                     ) -> tuple[list[int], list[int | None]]:
+        """``reset``'s arguments checked: distinct valid world ids, one seed each."""
+        ids = [self._check_world(w) for w in world_ids]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"world_ids={list(world_ids)!r} lists a world twice")
+        seeds = [None] * len(ids) if seeds is None else list(seeds)
+        if len(seeds) != len(ids):
+            raise ValueError(f"reset got {len(ids)} world ids but {len(seeds)} seeds")
+        return ids, seeds
+
     def _check_world(self, w: Any) -> int:
         if isinstance(w, bool) or not isinstance(w, INT_TYPES) or not 0 <= w < self.num_worlds:
             raise ValueError(f"world id {w!r} is invalid; worlds are 0..{self.num_worlds - 1}")
@@ -133,12 +144,7 @@ class SequentialVectorEnv(VectorMacroEnv):
 
     def reset(self, world_ids: Sequence[int],
               seeds: Sequence[int | None] | None = None) -> tuple[list[dict], list[dict]]:
-        ids = [self._check_world(w) for w in world_ids]
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"world_ids={list(world_ids)!r} lists a world twice")
-        seeds = [None] * len(ids) if seeds is None else list(seeds)
-        if len(seeds) != len(ids):
-            raise ValueError(f"reset got {len(ids)} world ids but {len(seeds)} seeds")
+        ids, seeds = self._check_reset(world_ids, seeds)
         obs, infos = [], []
         for w, s in zip(ids, seeds):
             o, i = self.envs[w].reset(seed=s)
@@ -278,12 +284,7 @@ class SubprocVectorEnv(VectorMacroEnv):
 
     def reset(self, world_ids: Sequence[int],
               seeds: Sequence[int | None] | None = None) -> tuple[list[dict], list[dict]]:
-        ids = [self._check_world(w) for w in world_ids]
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"world_ids={list(world_ids)!r} lists a world twice")
-        seeds = [None] * len(ids) if seeds is None else list(seeds)
-        if len(seeds) != len(ids):
-            raise ValueError(f"reset got {len(ids)} world ids but {len(seeds)} seeds")
+        ids, seeds = self._check_reset(world_ids, seeds)
         K = len(self._conns)
         local: list[tuple[list[int], list]] = [([], []) for _ in range(K)]
         for w, s in zip(ids, seeds):
