@@ -55,16 +55,21 @@ def case_name(env_id: str, backend: str, options: dict[str, Any], policy: str,
     return f"{env_id}/{backend}/{opts}/{policy}/seed{seed}"
 
 
-def _feed(h: Any, x: Any) -> None:
+def feed(h: Any, x: Any) -> None:
+    """Feed ``x`` (nested dicts, lists and tuples of arrays, torch tensors and scalars)
+    into hash ``h``, its structure, dtypes and shapes included (shared with
+    ``tests/training_fingerprints.py``)."""
     if isinstance(x, dict):
-        for k in sorted(x):
+        for k in sorted(x, key=str):
             h.update(str(k).encode())
-            _feed(h, x[k])
+            feed(h, x[k])
     elif isinstance(x, (list, tuple)):
         h.update(b"[")
         for v in x:
-            _feed(h, v)
+            feed(h, v)
         h.update(b"]")
+    elif hasattr(x, "detach"):  # a torch tensor (no env output is one)
+        feed(h, x.detach().cpu().numpy())
     elif isinstance(x, np.ndarray):
         h.update(str(x.dtype).encode() + str(x.shape).encode())
         h.update(np.ascontiguousarray(x).tobytes())
@@ -81,12 +86,12 @@ def episode_hash(env_id: str, backend: str, options: dict[str, Any], policy: str
         pol.reset(seed)
         obs, infos = env.reset(seed=seed)
         h = hashlib.sha256()
-        _feed(h, (obs, infos, env.state()))
+        feed(h, (obs, infos, env.state()))
         ticks = 0
         while env.agents:
             out = env.step(pol.act(obs, infos))
             obs, infos = out[0], out[4]
-            _feed(h, (*out, env.state()))
+            feed(h, (*out, env.state()))
             ticks += 1
     finally:
         env.close()
