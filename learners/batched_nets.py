@@ -72,21 +72,31 @@ class StackedNets:
         self.learners = learners
         self.kind = "dec" if hasattr(first, "nets") else "cen"
         self.S = len(learners)
-        spec, kw = first.spec, first.net_kwargs()
-        if self.kind == "dec":
-            self.per_run = spec.n_agents
-            in_dims, n_actions = list(spec.obs_dims) * self.S, list(spec.n_actions) * self.S
-        else:
-            self.per_run = 1
-            in_dims, n_actions = [sum(spec.obs_dims)] * self.S, [first.n_joint] * self.S
-        with torch.random.fork_rng(devices=[]):   # the template's own weights are unused
-            self.template = AgentQNets(in_dims, n_actions, **kw).to(first.device)
-        self.template.requires_grad_(False)
-        self.template.tanh_by_sigmoid = True
+        self._spec, self._kw = first.spec, first.net_kwargs()
+        self.per_run = self._spec.n_agents if self.kind == "dec" else 1
+        self._templates: dict[int, AgentQNets] = {}
+        self.template = self.template_for(self.S)
         self.G = self.S * self.per_run
         self.in_dim, self.n_actions = self.template.in_dim, self.template.n_actions
         self.rnn_type = self.template.rnn_type
         self._target: dict[str, torch.Tensor] | None = None
+
+    def template_for(self, runs: int) -> AgentQNets:
+        """The (weightless) module of ``runs`` runs' slots, in the batch form
+        (``AgentQNets.batch_form``: the fused kernel, chosen by the slot count, would make
+        a run's numbers depend on how many runs share its step)."""
+        if runs not in self._templates:
+            spec, first = self._spec, self.learners[0]
+            if self.kind == "dec":
+                in_dims, n_actions = list(spec.obs_dims) * runs, list(spec.n_actions) * runs
+            else:
+                in_dims, n_actions = [sum(spec.obs_dims)] * runs, [first.n_joint] * runs
+            with torch.random.fork_rng(devices=[]):   # the template's own weights are unused
+                t = AgentQNets(in_dims, n_actions, **self._kw).to(first.device)
+            t.requires_grad_(False)
+            t.batch_form = True
+            self._templates[runs] = t
+        return self._templates[runs]
 
     def _run_params(self, learner: Any, target: bool) -> dict[str, torch.Tensor]:
         if self.kind == "dec":
@@ -94,19 +104,31 @@ class StackedNets:
             return dict(net.named_parameters())
         return recurrent_as_slot(learner.target_net if target else learner.net)
 
-    def params(self, target: bool = False) -> dict[str, torch.Tensor]:
-        """The S runs' weights stacked on the slot axis (online: differentiable)."""
-        if target and self._target is not None:
-            return self._target
-        per = [self._run_params(lr, target) for lr in self.learners]
-        if self.kind == "dec":
-            out = {k: torch.cat([p[k] for p in per]) for k in per[0]}
-        else:
-            out = {k: torch.stack([p[k] for p in per]) for k in per[0]}
+    def params(self, target: bool = False, runs: list[int] | None = None
+               ) -> dict[str, torch.Tensor]:
+        """The weights of ``runs`` (default all S, in order) stacked on the slot axis
+        (online: differentiable; a run listed twice is differentiable only the first
+        time, later copies are detached)."""
         if target:
-            out = {k: v.detach() for k, v in out.items()}
-            self._target = out
-        return out
+            if self._target is None:
+                self._target = {k: v.detach() for k, v in self._stack(range(self.S), True).items()}
+            if runs is None:
+                return self._target
+            per = self.per_run
+            idx = torch.tensor([s * per + i for s in runs for i in range(per)])
+            return {k: v.index_select(0, idx) for k, v in self._target.items()}
+        return self._stack(range(self.S) if runs is None else runs, False)
+
+    def _stack(self, runs: Any, target: bool) -> dict[str, torch.Tensor]:
+        seen: set[int] = set()
+        per = []
+        for s in runs:
+            p = self._run_params(self.learners[s], target)
+            per.append(p if s not in seen else {k: v.detach() for k, v in p.items()})
+            seen.add(s)
+        if self.kind == "dec":
+            return {k: torch.cat([p[k] for p in per]) for k in per[0]}
+        return {k: torch.stack([p[k] for p in per]) for k in per[0]}
 
     def detached(self) -> dict[str, torch.Tensor]:
         """The online weights stacked, without autograd (acting)."""
@@ -120,7 +142,9 @@ class StackedNets:
     def __call__(self, x: torch.Tensor, hidden: Hidden | None = None, *,
                  params: dict[str, torch.Tensor] | None = None
                  ) -> tuple[torch.Tensor, Hidden]:
-        return torch.func.functional_call(self.template, params or self.params(), (x, hidden))
+        params = params or self.params()
+        runs = next(iter(params.values())).shape[0] // self.per_run
+        return torch.func.functional_call(self.template_for(runs), params, (x, hidden))
 
     def bind(self, params: dict[str, torch.Tensor]) -> _Bound:
         """A callable ``net(x, hidden)`` over fixed stacked ``params`` (for ``unroll``)."""

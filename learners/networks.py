@@ -98,9 +98,11 @@ class AgentQNets(nn.Module):
         self.G, self.in_dim, self.n_actions = len(in_dims), max(in_dims), max(n_actions)
         self.in_dims, self.agent_actions = list(in_dims), list(n_actions)
         self.rnn_type, self.H = rnn_type, rnn_hidden
-        #: the step loop's tanh as 2 sigmoid(2x) - 1 (set by seed batches, whose many
-        #: slots make the elementwise work count; single runs keep torch.tanh)
-        self.tanh_by_sigmoid = False
+        #: the form seed batches run (their many slots make the elementwise work count;
+        #: single runs keep the plain form): always the step loop (never the fused kernel,
+        #: which is chosen by the slot count), tanh as 2 sigmoid(2x) - 1, and the LSTM's
+        #: two biases added once for all steps
+        self.batch_form = False
         sizes = [self.in_dim, *mlp_sizes]
         self.enc_w = nn.ParameterList()
         self.enc_b = nn.ParameterList()
@@ -140,7 +142,7 @@ class AgentQNets(nn.Module):
         for w, bias in zip(self.enc_w, self.enc_b):
             z = F.leaky_relu(torch.baddbmm(p(bias), z, p(w)))
         weights = [p(self.w_ih), p(self.b_ih), p(self.w_hh), p(self.b_hh)]
-        if steps >= FUSED_MIN_STEPS and g * self.H <= FUSED_MAX_UNITS:
+        if not self.batch_form and steps >= FUSED_MIN_STEPS and g * self.H <= FUSED_MAX_UNITS:
             y, hidden = self._recur_fused(z.view(g, b, steps, -1), hidden, weights)
         else:
             y, hidden = self._recur_loop(z.view(g, b, steps, -1), hidden, weights)
@@ -155,8 +157,10 @@ class AgentQNets(nn.Module):
         w_ih, b_ih, w_hh, b_hh = weights
         g, b, steps, d = z.shape
         H = self.H
-        tanh = _tanh_by_sigmoid if self.tanh_by_sigmoid else torch.tanh
-        gx = torch.baddbmm(b_ih, z.reshape(g, b * steps, d), w_ih).view(g, b, steps, -1)
+        tanh = _tanh_by_sigmoid if self.batch_form else torch.tanh
+        fold = self.batch_form and self.rnn_type == "lstm"
+        gx = torch.baddbmm(b_ih + b_hh if fold else b_ih, z.reshape(g, b * steps, d),
+                           w_ih).view(g, b, steps, -1)
         if self.rnn_type == "lstm":
             h, c = (z.new_zeros(g, b, H), z.new_zeros(g, b, H)) if hidden is None else hidden
         else:
@@ -166,7 +170,8 @@ class AgentQNets(nn.Module):
         for xt in gx.unbind(2):
             if self.rnn_type == "lstm":
                 # gate columns i, f, o (sigmoid) then g (tanh): one call per non-linearity
-                sig, cand = torch.baddbmm(xt, h, w_hh).add_(b_hh).split([3 * H, H], -1)
+                pre = torch.baddbmm(xt, h, w_hh)
+                sig, cand = (pre if fold else pre.add_(b_hh)).split([3 * H, H], -1)
                 i, f, o = torch.sigmoid(sig).chunk(3, -1)
                 c = torch.addcmul(f * c, i, tanh(cand))
                 h = o * tanh(c)

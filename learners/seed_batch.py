@@ -6,10 +6,15 @@ writes: ``config.yaml``, ``metrics.csv``, ``tb/``, ``checkpoints/``). Every run 
 its own :class:`~learners.train.Trainer` state: learner (networks, target networks,
 Adam state, replay, RNGs), epsilon and hysteresis schedule, tick, update and
 target-sync counters, evaluation env and metrics. Only the arithmetic is batched:
-acting is one forward pass over all runs' networks stacked on a leading axis, and
-every update step is one forward/backward over all runs that owe one
+acting is one forward pass over all runs' networks stacked on a leading axis
 (:class:`~learners.batched_nets.StackedNets`; for Dec-HDDRQN the axis is seeds x
-agents). Each run's own optimiser then steps its own parameters.
+agents), and for the Dec learners every update step is one forward/backward over all
+runs that owe one, after which each run's own optimiser steps its own parameters.
+Cen-DDRQN's updates are each run's own :meth:`~learners.base.Learner.train_step`, one
+after another: its one joint network (an LSTM of 64 over 128 traces of 15 ticks in
+``boxpushing_cen``) runs faster alone in PyTorch's fused ``nn.LSTM`` than stacked in
+the step loop (12.6 against 17.6 ms per run and update on one core, 20 runs stacked;
+``docs/SCALING.md``).
 
 Rounds (the synchronous-collection rule of :mod:`learners.collector`, one episode per run)
 -------------------------------------------------------------------------------------------
@@ -31,11 +36,14 @@ A batch runs in rounds; in round ``e`` every run plays its training episode ``e`
 So each run is the run ``num_envs=K, round_episodes=1`` would give (acting with the
 round's start weights), computed in batch: it is reproducible for its (seed, S) and
 does not depend on K. No data or gradient crosses runs: every reduction (loss means,
-gradient clipping, Adam's moments, replay sampling, the RNG draws) is per run, and the
-shapes of every batched computation are fixed by the config and S alone (squeezed
-sequences padded to ``max(trace_len, burn_in + 1)`` steps, whole episodes to the
-horizon), never by the data, so run s's numbers do not depend on what the others did
-(``tests/test_seed_batch.py`` perturbs one run and checks the others bit for bit).
+gradient clipping, Adam's moments, replay sampling, the RNG draws) is per run, and
+run s's numbers do not depend on what the others did nor on how many share a step:
+squeezed sequences are padded to a width fixed by the config (``max(trace_len,
+burn_in + 1)`` steps, whole episodes to the horizon), the batched products are per
+slot, the elementwise kernels work lane by lane with their scalar tail in a blank
+slot after the owing runs, and the step loop is the same at every size
+(``tests/test_seed_batch.py`` perturbs one run and checks the others bit for bit, and
+takes one run's update alone, second of two and last of three).
 
 Checkpoints and resume: at a round end every run's checkpoint is written (each
 atomically, in its own directory, at the same episode). :meth:`SeedBatchTrainer.resume`
@@ -51,7 +59,8 @@ stream; a batch run acts with each round's start weights. ``python -m
 eval.bench.seed_batch`` compares the two statistically. With S = 1 a batch run is the
 ``num_envs=K, round_episodes=1`` single run in every discrete quantity (actions,
 episodes, replay, updates) with the same float values up to the last bits of the
-batched products (``tests/test_seed_batch.py``).
+batched products (``tests/test_seed_batch.py``): the Dec update runs the step loop
+on padded sequences, and acting computes every run's Q-values in stacked form.
 """
 
 from __future__ import annotations
@@ -196,14 +205,14 @@ class SeedBatchTrainer:
         self.kind = "dec" if hasattr(first, "nets") else "cen"
         self.nets = StackedNets(self.learners)
         width = self.cfg.trace_len if self.cfg.trace_len > 0 else self.spec.horizon
-        for lr in self.learners:
-            lr.squeeze_width = width
+        if self.kind == "dec":              # Cen updates run alone (see _consume_round)
+            for lr in self.learners:
+                lr.squeeze_width = width
         self.width = width
         # the squeeze is one call over all runs' traces, through a copy of the first
         # learner that keeps no state (the start states are gathered per run)
         self._squeezer = copy.copy(first)
         self._squeezer.stores_state = False
-        self._table = torch.from_numpy(first.table) if self.kind == "cen" else None
         self.batch_size = int(self.cfg.batch_size)
         self.wall_time = max(t.wall_time for t in self.trainers)
         self._worlds: VectorMacroEnv | None = None
@@ -415,7 +424,8 @@ class SeedBatchTrainer:
     def _consume_round(self, played: list[dict[str, Any]], hyst: float
                        ) -> list[tuple[float, int, float | None]]:
         """Every run records its episode (:meth:`_consume`); the updates the runs owe are
-        taken together, one batched step per round of owed updates. Returns per run
+        taken together, one batched step per round of owed updates (Dec; a Cen run takes
+        each of its updates alone, with its own network, as a single run does). Returns per run
         (train return, ticks, mean loss or None)."""
         gens = [self._consume(s, played[s]["ticks"], hyst) for s in range(self.S)]
         results: list[Any] = [None] * self.S
@@ -433,71 +443,75 @@ class SeedBatchTrainer:
             advance(s, None)
         while pending:
             owing = sorted(pending)
-            losses = self._update(owing, hyst)
+            losses = self._updates(owing, hyst)
             for s in owing:
                 advance(s, losses[s])
         return results
 
-    def _update(self, owing: list[int], hyst: float) -> dict[int, float]:
-        """One batched gradient step of the runs ``owing`` (the others' slots are blank)."""
-        S, B = self.S, self.batch_size
-        tbs: list[TickBatch | None] = [None] * S
-        for s in owing:
-            tbs[s] = self.learners[s].replay.sample(B, self.cfg.trace_len, width=self.width)
-        blank = _blank_batch(next(t for t in tbs if t is not None))
-        tb = _cat_batches([t if t is not None else blank for t in tbs])
-        b = self._squeezer.squeeze(tb)
-        k = self.learners[0].burn_in
-        names = ("x", "act", "ret", "tau", "boot", "allowed_next", "valid")
+    def _updates(self, owing: list[int], hyst: float) -> dict[int, float]:
+        """One update of each run of ``owing``: one batched step (Dec) or each run's own
+        :meth:`~learners.base.Learner.train_step` (Cen: its fused ``nn.LSTM`` alone is
+        faster than the stacked step loop). Returns each run's loss."""
         if self.kind == "dec":
-            N = self.spec.n_agents
+            return self._update(owing, hyst)
+        return {s: self.learners[s].train_step(hyst)["loss"] for s in owing}
 
-            def seed_major(t: Any) -> Any:        # [N, S*B, ...] -> [S*N, B, ...]
-                t = t.reshape(N, S, B, *t.shape[2:])
-                t = t.transpose(0, 1) if isinstance(t, torch.Tensor) else t.swapaxes(0, 1)
-                return t.reshape(S * N, B, *t.shape[3:])
-            b = {n: seed_major(b[n]) for n in names} | {"row": seed_major(b["row"])}
-        else:
-            b = {n: b[n].reshape(S, B, *b[n].shape[1:]) for n in names} | \
-                {"row": b["row"].reshape(S, B, -1)}
+    def _update(self, owing: list[int], hyst: float) -> dict[int, float]:
+        """One batched Dec gradient step of the runs ``owing``: their slots, in order, and
+        one blank slot after them (computed and thrown away). A run's numbers do not
+        depend on its place in the step nor on how many runs share it: the batched
+        products are per slot, the elementwise kernels lane by lane (their scalar tail
+        falls in the blank slot), and the step loop is used at every size."""
+        B, n, k = self.batch_size, len(owing) + 1, self.learners[0].burn_in
+        tbs = [self.learners[s].replay.sample(B, self.cfg.trace_len, width=self.width)
+               for s in owing]
+        tb = _cat_batches([*tbs, _blank_batch(tbs[0])])
+        b = self._squeezer.squeeze(tb)
+        names = ("x", "act", "ret", "tau", "boot", "allowed_next", "valid")
+        N = self.spec.n_agents
+
+        def run_major(t: Any) -> Any:             # [N, n*B, ...] -> [n*N, B, ...]
+            t = t.reshape(N, n, B, *t.shape[2:])
+            t = t.transpose(0, 1) if isinstance(t, torch.Tensor) else t.swapaxes(0, 1)
+            return t.reshape(n * N, B, *t.shape[3:])
+        b = {m: run_major(b[m]) for m in names} | {"row": run_major(b["row"])}
         h0 = self._start_states(b["row"], owing)
-        online = self.nets.params()
-        q = unroll(self.nets.bind(online), b["x"], h0, k, self.learners[0].memoryless)
+        runs = [*owing, owing[0]]             # the blank slot: a detached copy of a run's weights
+        memoryless = self.learners[0].memoryless
+        q = unroll(self.nets.bind(self.nets.params(runs=runs)), b["x"], h0, k, memoryless)
         with torch.no_grad():
-            q_target = unroll(self.nets.bind(self.nets.params(target=True)), b["x"], h0, k,
-                              self.learners[0].memoryless)
+            q_target = unroll(self.nets.bind(self.nets.params(target=True, runs=runs)),
+                              b["x"], h0, k, memoryless)
         per_sample, _ = semi_mdp_double_q_loss(
-            q, q_target, *(b[n][:, :, k:] for n in names[1:]), self.learners[0].gamma, hyst,
+            q, q_target, *(b[m][:, :, k:] for m in names[1:]), self.learners[0].gamma, hyst,
             self.learners[0].hysteresis_form)
         valid = b["valid"][:, :, k:]
         per_slot = per_sample.sum((1, 2)) / valid.sum((1, 2)).clamp(min=1)
-        per_run = per_slot.detach().view(S, -1).mean(1)
-        for lr in self.learners:
-            lr.optimiser.zero_grad(set_to_none=True)
+        per_run = per_slot.detach().view(n, -1).mean(1)
+        for s in owing:
+            self.learners[s].optimiser.zero_grad(set_to_none=True)
         per_slot.sum().backward()
         losses = {}
-        for s in owing:
+        for j, s in enumerate(owing):
             lr = self.learners[s]
             if lr.grad_clip > 0:
                 lr._clip_gradients(lr.grad_clip)
             lr.optimiser.step()
             lr.updates += 1
-            losses[s] = float(per_run[s])
-        for s in set(range(S)) - set(owing):
-            self.learners[s].optimiser.zero_grad(set_to_none=True)
+            losses[s] = float(per_run[j])
         return losses
 
     def _start_states(self, rows: np.ndarray, owing: list[int]) -> Any:
-        """Each slot's stored start state ([G, B, values]; None: zero states)."""
+        """The stored start state of each slot of ``owing`` and the blank one
+        ([n * per_run, B, values]; None: zero states)."""
         lr0 = self.learners[0]
         if not lr0.stores_state:
             return None
         per = self.nets.per_run
-        G, B = rows.shape[:2]
-        out = np.zeros((G, B, lr0.replay.hidden.shape[-1]), np.float32)
-        for s in owing:
+        out = np.zeros((rows.shape[0], rows.shape[1], lr0.replay.hidden.shape[-1]), np.float32)
+        for j, s in enumerate(owing):
             for i in range(per):
-                g = s * per + i
+                g = j * per + i
                 out[g] = self.learners[s].replay.hidden[rows[g, :, 0], i]
         return split_state(torch.from_numpy(out), self.nets.rnn_type)
 

@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import copy
 import csv
 import hashlib
 import multiprocessing as mp
@@ -116,6 +117,28 @@ def test_no_data_crosses_runs(case, tmp_path):
     assert fa[1] != fb[1]                                 # the perturbed run did change
     assert all(t.updates > 0 for t in a.trainers)
     assert rows_of(a.trainers[0].run_dir) == rows_of(b.trainers[0].run_dir)
+
+
+@pytest.mark.parametrize("case", ["dec-hddrqn_stored", "dec-hddrqn_whole", "dec-hdrqn_reference",
+                                  "warehouse_dec-hddrqn"])
+def test_an_update_does_not_depend_on_who_shares_the_step(case, tmp_path):
+    """A batched Dec step takes only the runs that owe an update (and one blank slot):
+    run 2's step alone, second of two, or last of three gives the same loss and
+    weights, bit for bit, from the same state (Cen runs update alone)."""
+    b = batch(tmp_path, case, [3, 4, 5], "b", episodes=6)
+    saved = [copy.deepcopy(lr.state_dict()) for lr in b.learners]
+
+    def step(owing: list[int]) -> tuple[float, str]:
+        for lr, d in zip(b.learners, saved):
+            lr.load_state_dict(copy.deepcopy(d))
+        b.nets.invalidate_target()
+        loss = b._update(owing, 0.3)[2]
+        return loss, state_hash(b.learners[2].state_dict())
+
+    alone = step([2])
+    assert step([0, 2]) == alone
+    assert step([0, 1, 2]) == alone
+    assert step([1, 2]) == alone
 
 
 def single_rounds_run(cfg: Config, run_dir: Path) -> Trainer:

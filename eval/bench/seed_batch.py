@@ -81,10 +81,10 @@ def _config(preset: str, **changes: Any) -> Any:
 # -------------------------------------------------------------------- speed
 def _update_ms(trainer: Any, n: int = 10) -> float:
     owing = list(range(trainer.S))
-    trainer._update(owing, 0.3)
+    trainer._updates(owing, 0.3)
     t0 = time.perf_counter()
     for _ in range(n):
-        trainer._update(owing, 0.3)
+        trainer._updates(owing, 0.3)
     return (time.perf_counter() - t0) / n * 1e3
 
 
