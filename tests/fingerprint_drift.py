@@ -53,6 +53,17 @@ def _child(what: str) -> None:
     print(json.dumps({"capability": torch.backends.cpu.get_cpu_capability(), "runs": out}))
 
 
+def _cpu_lacks(setting: str) -> str | None:
+    """Why this CPU cannot run ``setting`` (an AVX-512 path on a CPU without it), or None."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+    if "avx512" in setting.lower() and "avx512f" not in flags:
+        return "this CPU has no AVX-512"
+    return None
+
+
 def _run(setting: str, what: str) -> dict:
     env = {k: v for k, v in os.environ.items()
            if k not in ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA")}
@@ -88,6 +99,10 @@ def main() -> None:
 
     q0: dict[str, np.ndarray] = {}
     for setting in args.settings if args.settings is not None else SETTINGS:
+        why = _cpu_lacks(setting)
+        if why:
+            print(f"[{setting}] not run: {why}")
+            continue
         t0 = time.perf_counter()
         res = _run(setting, "cases")
         print(f"[{setting or 'no setting'}] capability {res['capability']} "
