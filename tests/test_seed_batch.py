@@ -8,8 +8,10 @@
   trainer's own pieces): every discrete quantity equal (episode lengths, ticks,
   updates, epsilon, hysteresis, the replay's actions, rewards, masks and counters), the
   floats (losses, returns, weights) equal to float32 rounding. Not bit for bit: the
-  batch pads squeezed sequences to a fixed width and acts all agents in one product,
-  and Cen-DDRQN's ``nn.LSTM`` runs as the stacked cell there;
+  batch acts through the stacked networks (Cen-DDRQN's ``nn.LSTM`` as the stacked
+  cell), and its Dec updates pad squeezed sequences to a fixed width and run the step
+  loop (Cen runs take their own ``train_step``);
+* an update step: a Dec run's update is the same bit for bit whichever runs share it;
 * resume: a batch stopped mid-run, with one run's newest checkpoint lost (a kill
   between two runs' checkpoints), resumes to the uninterrupted batch; so does a batch
   process killed with SIGKILL;
