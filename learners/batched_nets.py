@@ -133,7 +133,7 @@ class StackedNets:
     def detached(self) -> dict[str, torch.Tensor]:
         """The online weights stacked, without autograd (acting)."""
         with torch.no_grad():
-            return {k: v.detach().clone() for k, v in self.params().items()}
+            return self.params()         # stacking copies: later steps do not move them
 
     def invalidate_target(self) -> None:
         """A run synced its target network: restack at the next use."""

@@ -19,10 +19,6 @@ RNN_TYPES = ("lstm", "gru")
 #: sequences at least this long go through the fused kernel in :class:`AgentQNets`
 #: (measured: faster from ~12 steps on; below, the step loop has less overhead).
 FUSED_MIN_STEPS = 12
-#: ... and only while the block-diagonal cell stays small (agents x rnn_hidden units at
-#: most): a seed batch of many slots runs the step loop (the cell's weights grow with
-#: the square of its units).
-FUSED_MAX_UNITS = 512
 
 #: recurrent state: ``(h, c)`` for an LSTM, ``h`` for a GRU; each ``[1, B, rnn_hidden]``.
 Hidden = torch.Tensor | tuple[torch.Tensor, torch.Tensor]
@@ -142,7 +138,7 @@ class AgentQNets(nn.Module):
         for w, bias in zip(self.enc_w, self.enc_b):
             z = F.leaky_relu(torch.baddbmm(p(bias), z, p(w)))
         weights = [p(self.w_ih), p(self.b_ih), p(self.w_hh), p(self.b_hh)]
-        if not self.batch_form and steps >= FUSED_MIN_STEPS and g * self.H <= FUSED_MAX_UNITS:
+        if not self.batch_form and steps >= FUSED_MIN_STEPS:
             y, hidden = self._recur_fused(z.view(g, b, steps, -1), hidden, weights)
         else:
             y, hidden = self._recur_loop(z.view(g, b, steps, -1), hidden, weights)

@@ -205,14 +205,14 @@ class SeedBatchTrainer:
         self.kind = "dec" if hasattr(first, "nets") else "cen"
         self.nets = StackedNets(self.learners)
         width = self.cfg.trace_len if self.cfg.trace_len > 0 else self.spec.horizon
-        if self.kind == "dec":              # Cen updates run alone (see _consume_round)
+        self.width = width
+        if self.kind == "dec":              # Cen updates run alone (see _updates)
             for lr in self.learners:
                 lr.squeeze_width = width
-        self.width = width
-        # the squeeze is one call over all runs' traces, through a copy of the first
-        # learner that keeps no state (the start states are gathered per run)
-        self._squeezer = copy.copy(first)
-        self._squeezer.stores_state = False
+            # the squeeze is one call over all runs' traces, through a copy of the first
+            # learner that keeps no state (the start states are gathered per run)
+            self._squeezer = copy.copy(first)
+            self._squeezer.stores_state = False
         self.batch_size = int(self.cfg.batch_size)
         self.wall_time = max(t.wall_time for t in self.trainers)
         self._worlds: VectorMacroEnv | None = None
