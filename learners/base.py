@@ -359,11 +359,20 @@ class Learner(abc.ABC):
                            rng: np.random.Generator | None = None) -> int:
         """Epsilon-greedy index over the ``allowed`` entries of ``q`` (1-D); the draws come
         from ``rng`` (default: the training stream); ``epsilon <= 0`` draws nothing."""
-        rng = self.rng if rng is None else rng
-        if epsilon > 0 and rng.random() < epsilon:
-            idx = np.flatnonzero(allowed)
-            return int(idx[rng.integers(len(idx))])
+        explored = explore_draw(allowed, epsilon, self.rng if rng is None else rng)
+        if explored is not None:
+            return explored
         return int(torch.where(torch.from_numpy(allowed), q, -torch.inf).argmax())
+
+
+def explore_draw(allowed: np.ndarray, epsilon: float, rng: np.random.Generator) -> int | None:
+    """Epsilon-greedy's random branch: with probability ``epsilon`` a uniform index among
+    the ``allowed`` entries (two draws from ``rng``), else None (take the greedy one);
+    ``epsilon <= 0`` draws nothing."""
+    if epsilon > 0 and rng.random() < epsilon:
+        idx = np.flatnonzero(allowed)
+        return int(idx[rng.integers(len(idx))])
+    return None
 
 
 HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")

@@ -77,7 +77,14 @@ import torch
 from tqdm import tqdm
 
 from learners import checkpoint as ckpt
-from learners.base import action_mask, masked_argmax, semi_mdp_double_q_loss, split_state, unroll
+from learners.base import (
+    action_mask,
+    explore_draw,
+    masked_argmax,
+    semi_mdp_double_q_loss,
+    split_state,
+    unroll,
+)
 from learners.batched_nets import StackedNets
 from learners.cen_ddrqn import conditional_allowed
 from learners.collector import INFO_KEYS
@@ -392,11 +399,10 @@ class SeedBatchTrainer:
     @staticmethod
     def _choose(allowed: np.ndarray, greedy: int, epsilon: float,
                 rng: np.random.Generator | None) -> int:
-        """:meth:`learners.base.Learner._explore_or_greedy` with the greedy index given."""
-        if epsilon > 0 and rng is not None and rng.random() < epsilon:
-            idx = np.flatnonzero(allowed)
-            return int(idx[rng.integers(len(idx))])
-        return greedy
+        """:meth:`learners.base.Learner._explore_or_greedy` with the greedy index given
+        (``rng`` None: greedy, no draws)."""
+        explored = None if rng is None else explore_draw(allowed, epsilon, rng)
+        return greedy if explored is None else explored
 
     # ---------------------------------------------------------------- updates
     def _consume(self, s: int, ticks: list[tuple], hyst: float
