@@ -42,8 +42,17 @@ exploring decisions of ``"reference"``):
   it at every decision; training traces start from the zero state (as ``"zero"``); a
   greedy ``act`` (``epsilon == 0``: evaluation, videos) carries the state through the
   episode. So the evaluated policy is not the one that explored. The reference's other
-  defects (the zero next-state hidden of a squeezed sequence, undiscounted macro-action
-  rewards) are not reproduced.
+  rules are switched on one at a time by ``cfg.authors_rules`` (decentralised learners
+  only; see :data:`learners.config.AUTHORS_RULES`): the next-state values of a squeezed
+  sequence from a second pass from the zero state (:func:`squeezed_q`), undiscounted
+  macro-action rewards with a single-gamma bootstrap, no sample for a macro-action still
+  running at the episode's end, and the authors' weight initialisation. With all of them
+  and ``trace_state="reference"`` this is the authors'-code learner, kept only to
+  explain the paper's figures.
+
+Evaluation with the state reset at every decision (``cfg.eval_reset_state``; the
+authors' training rollouts act so): :meth:`Learner.reset_each_decision` makes every
+``act`` start from the zero state and leave the state unchanged while it is on.
 
 Notes on this implementation
 ----------------------------
@@ -62,6 +71,8 @@ Notes on this implementation
 from __future__ import annotations
 
 import abc
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -154,11 +165,17 @@ class Learner(abc.ABC):
         self.squeeze_width = 0
         #: exploring decisions (epsilon > 0) from the zero state ("reference" rule).
         self.explores_memoryless = self.trace_state == "reference"
+        #: the authors' code's rules in force (``cfg.authors_rules``).
+        self.rules = frozenset(getattr(cfg, "authors_rules", ()))
+        #: every ``act`` from the zero state, leaving the state as it is (set by
+        #: :meth:`reset_each_decision`, for the reset-state evaluation).
+        self.force_from_zero = False
         act_seed, replay_seed, init_seed = np.random.SeedSequence(int(cfg.seed)).generate_state(3)
         self.rng = np.random.default_rng(int(act_seed))
         self.replay = EpisodeReplay(list(spec.obs_dims), list(spec.n_actions),
                                     max_len=spec.horizon, capacity=int(cfg.replay_capacity),
-                                    gamma=self.gamma, seed=int(replay_seed),
+                                    gamma=1.0 if "undiscounted_macro_reward" in self.rules
+                                    else self.gamma, seed=int(replay_seed),
                                     hidden_shape=self._state_shape() if self.stores_state
                                     else None)
         with torch.random.fork_rng(devices=[]):
@@ -187,8 +204,11 @@ class Learner(abc.ABC):
     def net_kwargs(self) -> dict[str, Any]:
         """Network sizes from the config (see :class:`learners.networks.RecurrentQNet`)."""
         c = self.cfg
-        return {"mlp_sizes": tuple(c.mlp_sizes), "rnn_hidden": int(c.rnn_hidden),
-                "rnn_type": str(c.rnn_type), "head_size": int(getattr(c, "head_size", 32))}
+        kw = {"mlp_sizes": tuple(c.mlp_sizes), "rnn_hidden": int(c.rnn_hidden),
+              "rnn_type": str(c.rnn_type), "head_size": int(getattr(c, "head_size", 32))}
+        if "xavier_init" in self.rules:
+            kw["init"] = "xavier"
+        return kw
 
     # ------------------------------------------------------------------ acting
     @abc.abstractmethod
@@ -203,7 +223,18 @@ class Learner(abc.ABC):
     def _from_zero(self, epsilon: float) -> bool:
         """Whether a decision taken with ``epsilon`` starts from the zero state and leaves
         the recurrent state as it is ("memoryless"; "reference" when exploring)."""
-        return self.memoryless or (self.explores_memoryless and epsilon > 0)
+        return self.memoryless or self.force_from_zero or \
+            (self.explores_memoryless and epsilon > 0)
+
+    @contextlib.contextmanager
+    def reset_each_decision(self) -> Iterator[None]:
+        """While open, every decision starts from the zero state and leaves the recurrent
+        state unchanged (a reactive policy of the latest macro-observation)."""
+        before, self.force_from_zero = self.force_from_zero, True
+        try:
+            yield
+        finally:
+            self.force_from_zero = before
 
     # -------------------------------------------------------------- recording
     def record(self, obs: dict[str, np.ndarray], actions: dict[str, int], reward: Any,
@@ -413,29 +444,30 @@ def masked_argmax(q: torch.Tensor, allowed: torch.Tensor) -> torch.Tensor:
     return q.masked_fill(~allowed, -torch.inf).argmax(-1)
 
 
-def semi_mdp_double_q_loss(q: torch.Tensor, q_target: torch.Tensor, act: torch.Tensor,
-                           ret: torch.Tensor, tau: torch.Tensor, boot: torch.Tensor,
-                           allowed_next: torch.Tensor, valid: torch.Tensor, gamma: float,
-                           hysteresis: float, form: str = "scaled_td"
+def semi_mdp_double_q_loss(q_now: torch.Tensor, q_next: torch.Tensor, q_next_target: torch.Tensor,
+                           act: torch.Tensor, ret: torch.Tensor, tau: torch.Tensor,
+                           boot: torch.Tensor, allowed_next: torch.Tensor, valid: torch.Tensor,
+                           gamma: float, hysteresis: float, form: str = "scaled_td"
                            ) -> tuple[torch.Tensor, dict[str, float]]:
     """Per-sample losses of eq. 2 (Dec) and eq. 4-6 (Cen) over a squeezed batch.
 
-    ``q``/``q_target`` [..., K+1, A]: online/target Q over the squeezed inputs (one pass,
-    so step k+1 carries the history of step k); per kept tick [..., K]: ``act`` the
-    (joint) macro-action taken, ``ret`` the discounted reward ``r^c`` over it, ``tau``
-    its duration (ticks), ``boot`` 0 after termination, ``valid``; ``allowed_next``
-    [..., K, A] restricts the next-action argmax (action masks; agents still running
-    held to their macro-action where the target asks for it).
+    ``q_now`` [..., K, A]: the online Q at each kept tick's decision (with gradient);
+    ``q_next``/``q_next_target`` [..., K, A]: online/target Q at the next decision (see
+    :func:`squeezed_q`); per kept tick [..., K]: ``act`` the (joint) macro-action taken,
+    ``ret`` the discounted reward ``r^c`` over it, ``tau`` its duration (ticks), ``boot``
+    0 after termination, ``valid``; ``allowed_next`` [..., K, A] restricts the
+    next-action argmax (action masks; agents still running held to their macro-action
+    where the target asks for it).
 
     ``y = r^c + boot * gamma^tau * Q^-(h', argmax_{m' allowed} Q(h', m'))`` (Double DQN);
     returns the hysteretic squared error of ``delta = y - Q(h, m)`` times ``valid``
     [..., K] (:func:`hysteretic_square`, ``form``; the caller averages) and statistics.
     """
-    q_taken = q[..., :-1, :].gather(-1, act.unsqueeze(-1)).squeeze(-1)
+    q_taken = q_now.gather(-1, act.unsqueeze(-1)).squeeze(-1)
     with torch.no_grad():
-        best = masked_argmax(q[..., 1:, :].detach(), allowed_next)
-        q_next = q_target[..., 1:, :].gather(-1, best.unsqueeze(-1)).squeeze(-1)
-        y = ret + boot * gamma ** tau * q_next
+        best = masked_argmax(q_next.detach(), allowed_next)
+        q_next_val = q_next_target.gather(-1, best.unsqueeze(-1)).squeeze(-1)
+        y = ret + boot * gamma ** tau * q_next_val
     td = y - q_taken
     n = valid.sum().clamp(min=1)
     stats = {"q": float((q_taken.detach() * valid).sum() / n),
@@ -475,6 +507,32 @@ def unroll(net: torch.nn.Module, x: torch.Tensor, h0: Any, burn_in: int,
     with torch.no_grad():
         _, h = net(x[..., :burn_in, :], h0)
     return net(x[..., burn_in:, :], h)[0]
+
+
+def squeezed_q(online: Any, target: Any, x: torch.Tensor, h0: Any, burn_in: int,
+               memoryless: bool = False, next_from_zero: bool = False
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The Q-values eq. 2/4 needs over squeezed inputs ``x`` [..., K+1, D]: the online Q
+    at the K kept decisions (with gradient) and the online and target Q at the next
+    decision of each (no gradient), each [..., K - burn_in, A].
+
+    The paper's rule: one pass of each network over ``x`` from ``h0`` (:func:`unroll`),
+    step k + 1 giving the next-state values of step k, so the next state carries the
+    whole history. ``next_from_zero`` (the authors' code, rule "next_state_from_zero"):
+    the decisions from one pass over ``x[..., :-1]`` and the next states from another
+    over ``x[..., 1:]``, both from the zero state (no burn-in): the next state of kept
+    tick j sees the j observations z'_0..z'_{j-1}, at j = 0 the memoryless Q of z'_0.
+    """
+    if next_from_zero:
+        q_now = unroll(online, x[..., :-1, :], None, 0)
+        with torch.no_grad():
+            q_next = unroll(online, x[..., 1:, :], None, 0)
+            q_next_target = unroll(target, x[..., 1:, :], None, 0)
+        return q_now, q_next, q_next_target
+    q = unroll(online, x, h0, burn_in, memoryless)
+    with torch.no_grad():
+        q_target = unroll(target, x, h0, burn_in, memoryless)
+    return q[..., :-1, :], q[..., 1:, :], q_target[..., 1:, :]
 
 
 def each_step_from_zero(net: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:

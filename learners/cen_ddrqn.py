@@ -48,6 +48,7 @@ from learners.base import (
     save_hidden,
     semi_mdp_double_q_loss,
     split_state,
+    squeezed_q,
     to_tensors,
     unroll,
 )
@@ -199,10 +200,10 @@ class CenDDRQN(Learner):
     def batch_loss(self, b: dict[str, torch.Tensor], hysteresis: float
                    ) -> tuple[torch.Tensor, dict[str, float]]:
         """Eq. 4 with the target of eq. 5 or 6, the mean over the squeezed samples."""
-        q, q_target = self.q_values(b)
         k = self.burn_in
         per_sample, stats = semi_mdp_double_q_loss(
-            q, q_target, *(b[n][:, k:] for n in ("act", "ret", "tau", "boot", "allowed_next",
+            *squeezed_q(self.net, self.target_net, b["x"], b["h0"], k, self.memoryless),
+            *(b[n][:, k:] for n in ("act", "ret", "tau", "boot", "allowed_next",
                                                   "valid")),
             self.gamma, hysteresis, self.hysteresis_form)
         loss = per_sample.sum() / b["valid"][:, k:].sum().clamp(min=1)

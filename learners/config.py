@@ -29,6 +29,22 @@ RNN_TYPES = ("lstm", "gru")
 #: ("memoryless": every decision from the zero state, acting and training alike;
 #: "reference": the reference code's three rules at once, inconsistent by design).
 TRACE_STATES = ("stored", "zero", "memoryless", "reference")
+#: the authors' code's own learning rules (AUTHORS_DEC_LEARNER.md, sections 1, 2, 3 and 5),
+#: each a departure from the paper's equations that ``authors_rules`` switches on alone
+#: (section 4, the replay's size, is ``replay_capacity``):
+#: "next_state_from_zero" (1): the online Q of a squeezed sequence and its next-state
+#: values come from two passes, each from the zero state ([z_0, z'_0, ...] and
+#: [z'_0, z'_1, ...]), so the next state at position j sees j observations, not j + 1;
+#: "undiscounted_macro_reward" (2): r^c is the plain sum of a macro-action's rewards and
+#: the bootstrap is discounted by one gamma whatever the duration (not gamma^tau);
+#: "drop_unfinished" (3): a macro-action still running when the episode ends gives no
+#: sample (the paper's learner closes it with its partial reward);
+#: "xavier_init" (5): linear weights Xavier-uniform with gain sqrt(2) (the output layer
+#: gain 1) and zero biases, as the authors' networks start.
+AUTHORS_RULES = ("next_state_from_zero", "undiscounted_macro_reward", "drop_unfinished",
+                 "xavier_init")
+#: the learners the authors' rules are written for (the decentralised ones).
+AUTHORS_RULE_ALGOS = ("dec-hddrqn", "dec-hdrqn")
 #: how the hysteretic factor h enters the loss (see learners.base.hysteretic_square).
 HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: the hysteresis ramp of each algorithm when the config leaves it out (None): the
@@ -85,6 +101,10 @@ class Config:
     #: requirement of DOMAINS.md on purpose, to check our learner against the
     #: reference's own behaviour; never a default.
     trace_state: str = "stored"
+    #: the authors' code's rules to follow instead of the paper's equations (a subset of
+    #: AUTHORS_RULES, any order; empty = none, the default): kept only to explain the
+    #: paper's figures, each one alone so that they can be ablated one at a time.
+    authors_rules: tuple[str, ...] = ()
     #: decision points at the start of each trace (per agent for Dec, joint for Cen) that
     #: only advance the recurrent state from its start value: no loss, no gradient.
     burn_in: int = 0
@@ -133,6 +153,10 @@ class Config:
     eval_every: int = 10
     #: greedy episodes per evaluation.
     eval_episodes: int = 1
+    #: also evaluate every time with the recurrent state reset at every decision (the
+    #: acting rule of the authors' training rollouts): metrics column ``eval_return_reset``
+    #: beside ``eval_return`` (the state carried through the episode).
+    eval_reset_state: bool = False
     #: training episodes between checkpoints (0 = only at the end).
     checkpoint_every: int = 500
     #: wall-clock minutes between checkpoints, besides ``checkpoint_every`` (whichever
@@ -182,6 +206,7 @@ class Config:
         if self.trace_state == "memoryless" and self.burn_in:
             raise ValueError(f"burn_in={self.burn_in} needs a recurrent state to advance; "
                              "trace_state='memoryless' has none (use burn_in 0)")
+        self._check_authors_rules()
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
         if self.init_from is not None and not self.init_from.strip():
@@ -233,6 +258,28 @@ class Config:
                     "set that field instead"
                 )
 
+    def _check_authors_rules(self) -> None:
+        rules = self.authors_rules
+        for r in rules:
+            if not isinstance(r, str) or r not in AUTHORS_RULES:
+                raise ValueError(f"authors_rules entry {r!r} is not allowed; choose from "
+                                 f"{list(AUTHORS_RULES)}")
+        if len(set(rules)) != len(rules):
+            raise ValueError(f"authors_rules={list(rules)} names a rule twice")
+        if rules and self.algo not in AUTHORS_RULE_ALGOS:
+            raise ValueError(f"authors_rules={list(rules)} are the authors' decentralised "
+                             f"learner's rules; algo={self.algo!r} cannot take them (allowed: "
+                             f"{list(AUTHORS_RULE_ALGOS)})")
+        if "next_state_from_zero" in rules:
+            if self.trace_state not in ("zero", "reference") or self.trace_len == 0:
+                raise ValueError(
+                    "authors_rules 'next_state_from_zero' runs traces from the zero state: it "
+                    f"needs trace_state 'zero' or 'reference' and trace_len > 0 (got "
+                    f"trace_state={self.trace_state!r}, trace_len={self.trace_len})")
+            if self.burn_in:
+                raise ValueError(f"burn_in={self.burn_in} cannot be combined with authors_rules "
+                                 "'next_state_from_zero' (both passes start from zero; use 0)")
+
     # ------------------------------------------------------------- derived
     @property
     def hysteresis_schedule(self) -> tuple[float, float]:
@@ -262,6 +309,7 @@ class Config:
         """Plain-Python dict (tuples as lists) suitable for YAML."""
         d = dataclasses.asdict(self)
         d["mlp_sizes"] = list(self.mlp_sizes)
+        d["authors_rules"] = list(self.authors_rules)
         d["env_options"] = dict(self.env_options)
         return d
 
@@ -349,6 +397,8 @@ def _type_name(tp: Any) -> str:
         return " or ".join(_type_name(a) for a in typing.get_args(tp))
     if tp is tuple:
         return "list of int"
+    if typing.get_origin(tp) is tuple:
+        return "list of str"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -381,6 +431,10 @@ def _coerce(name: str, value: Any, tp: Any) -> Any:
         ok = isinstance(value, dict)
         if ok:
             return dict(value)
+    elif typing.get_origin(tp) is tuple:   # tuple[str, ...]: a list of names
+        if isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value):
+            return tuple(value)
+        ok = False
     elif tp is tuple:
         if isinstance(value, (list, tuple)) and all(
             isinstance(v, int) and not isinstance(v, bool) for v in value

@@ -46,6 +46,7 @@ from learners.base import (
     save_hidden,
     semi_mdp_double_q_loss,
     split_state,
+    squeezed_q,
     to_tensors,
     unroll,
 )
@@ -126,7 +127,10 @@ class DecHDDRQN(Learner):
         def agent_major(a: np.ndarray) -> np.ndarray:   # [B, L, G, ...] -> [G*B, L, ...]
             return np.moveaxis(a, 2, 0).reshape(G * B, L, *a.shape[3:])
 
-        pos, valid = squeeze_positions(agent_major(tb.closed), self.squeeze_steps())
+        # kept: the ticks where the agent's macro-action closed (terminated, or the episode
+        # ended); under the authors' "drop_unfinished" only those where it terminated
+        kept = tb.done if "drop_unfinished" in self.rules else tb.closed
+        pos, valid = squeeze_positions(agent_major(kept), self.squeeze_steps())
         obs = agent_major(_split_pad(tb.obs, rp.obs_slices, nets.in_dim))
         next_obs = agent_major(_split_pad(tb.next_obs, rp.obs_slices, nets.in_dim))
         act = take(agent_major(tb.act), pos)
@@ -136,7 +140,10 @@ class DecHDDRQN(Learner):
         K = pos.shape[1]
         rows = np.tile(tb.row, (G, 1))
         out = {"x": squeezed_inputs(obs, next_obs, pos), "act": act,
-               "ret": take(agent_major(tb.ret_dec), pos), "tau": take(agent_major(tb.tau_dec), pos),
+               "ret": take(agent_major(tb.ret_dec), pos),
+               # the authors' "undiscounted_macro_reward": one gamma per macro-action
+               "tau": np.ones_like(act) if "undiscounted_macro_reward" in self.rules
+               else take(agent_major(tb.tau_dec), pos),
                "boot": ~take(np.repeat(tb.term[None], G, 0).reshape(G * B, L), pos),
                "allowed_next": np.where(done[..., None], masks, keep), "valid": valid}
         out = {k: v.reshape(G, B, K + (k == "x"), *v.shape[2:]) for k, v in out.items()}
@@ -161,10 +168,11 @@ class DecHDDRQN(Learner):
                    ) -> tuple[torch.Tensor, dict[str, float]]:
         """Eq. 2 for every agent on one concurrent batch: each agent's loss is the mean
         over its own squeezed samples, the total their sum."""
-        q, q_target = self.q_values(b)
         k = self.burn_in
         per_sample, stats = semi_mdp_double_q_loss(
-            q, q_target, *(b[n][:, :, k:] for n in ("act", "ret", "tau", "boot",
+            *squeezed_q(self.nets, self.targets, b["x"], b["h0"], k, self.memoryless,
+                        "next_state_from_zero" in self.rules),
+            *(b[n][:, :, k:] for n in ("act", "ret", "tau", "boot",
                                                       "allowed_next", "valid")),
             self.gamma, hysteresis, self.hysteresis_form)
         valid = b["valid"][:, :, k:]

@@ -15,6 +15,8 @@ import torch.nn.functional as F
 from torch import nn
 
 RNN_TYPES = ("lstm", "gru")
+#: weight initialisations of the Q-networks (see AgentQNets).
+INITS = ("torch", "xavier")
 
 #: sequences at least this long go through the fused kernel in :class:`AgentQNets`
 #: (measured: faster from ~12 steps on; below, the step loop has less overhead).
@@ -84,8 +86,15 @@ class AgentQNets(nn.Module):
 
     def __init__(self, in_dims: list[int] | tuple[int, ...], n_actions: list[int] | tuple[int, ...],
                  *, mlp_sizes: tuple[int, ...] = (32, 32), rnn_hidden: int = 64,
-                 rnn_type: str = "lstm", head_size: int = 32) -> None:
+                 rnn_type: str = "lstm", head_size: int = 32, init: str = "torch") -> None:
         super().__init__()
+        if init not in INITS:
+            raise ValueError(f"init={init!r} is not allowed; choose one of {list(INITS)}")
+        #: "torch": nn.Linear's default U(+-1/sqrt(fan_in)), weights and biases;
+        #: "xavier": the authors' networks, Xavier-uniform weights with gain sqrt(2)
+        #: (leaky ReLU) on the hidden layers and 1 on the output layer, zero biases. The
+        #: recurrent cell keeps PyTorch's U(+-1/sqrt(H)) in both.
+        self.init = init
         if rnn_type not in RNN_TYPES:
             raise ValueError(f"rnn_type={rnn_type!r} is not allowed; choose one of {list(RNN_TYPES)}")
         if len(in_dims) != len(n_actions) or not in_dims:
@@ -113,13 +122,20 @@ class AgentQNets(nn.Module):
         self.w_hh = self._uniform((self.G, rnn_hidden, k * rnn_hidden), bound)
         self.b_hh = self._uniform((self.G, 1, k * rnn_hidden), bound)
         self.head_w, self.head_b = self._linear(rnn_hidden, head_size)
-        self.out_w, self.out_b = self._linear(head_size, self.n_actions)
+        self.out_w, self.out_b = self._linear(head_size, self.n_actions, gain=1.0)
 
     def _uniform(self, shape: tuple[int, ...], bound: float) -> nn.Parameter:
         return nn.Parameter(torch.empty(shape).uniform_(-bound, bound))
 
-    def _linear(self, d_in: int, d_out: int) -> tuple[nn.Parameter, nn.Parameter]:
-        """``nn.Linear``'s default initialisation, per agent: U(-1/sqrt(d_in), 1/sqrt(d_in))."""
+    def _linear(self, d_in: int, d_out: int, gain: float = 2.0 ** 0.5
+                ) -> tuple[nn.Parameter, nn.Parameter]:
+        """One linear layer per agent: ``nn.Linear``'s default U(-1/sqrt(d_in),
+        1/sqrt(d_in)) for weights and biases, or (``init="xavier"``) weights
+        U(-b, b), b = gain sqrt(6 / (d_in + d_out)), and zero biases."""
+        if self.init == "xavier":
+            bound = gain * (6.0 / (d_in + d_out)) ** 0.5
+            return (self._uniform((self.G, d_in, d_out), bound),
+                    nn.Parameter(torch.zeros(self.G, 1, d_out)))
         bound = d_in ** -0.5
         return (self._uniform((self.G, d_in, d_out), bound),
                 self._uniform((self.G, 1, d_out), bound))

@@ -83,7 +83,7 @@ from learners.base import (
     masked_argmax,
     semi_mdp_double_q_loss,
     split_state,
-    unroll,
+    squeezed_q,
 )
 from learners.batched_nets import StackedNets
 from learners.cen_ddrqn import conditional_allowed
@@ -294,14 +294,15 @@ class SeedBatchTrainer:
     # ------------------------------------------------------------------ acting
     def _episodes(self, worlds: VectorMacroEnv, seeds: list[int], epsilon: float,
                   rngs: list[np.random.Generator] | None, params: dict[str, torch.Tensor],
-                  keep_ticks: bool) -> list[dict[str, Any]]:
+                  keep_ticks: bool, reset_state: bool = False) -> list[dict[str, Any]]:
         """One episode in every world (all S), acting epsilon-greedily with the stacked
-        ``params``; returns per run its ticks (``keep_ticks``) and rewards."""
+        ``params`` (``reset_state``: every decision from the zero state); returns per run
+        its ticks (``keep_ticks``) and rewards."""
         lr0 = self.learners[0]
         agents = list(self.spec.agents)
         agent0, N, S = agents[0], len(agents), self.S
         stores = lr0.stores_state and keep_ticks
-        from_zero = lr0.memoryless or (lr0.explores_memoryless and epsilon > 0)
+        from_zero = reset_state or lr0._from_zero(epsilon)
         obs, infos = worlds.reset(list(range(S)), seeds)
         G = self.nets.G
         H, D, A = int(self.cfg.rnn_hidden), self.nets.in_dim, self.nets.n_actions
@@ -483,13 +484,12 @@ class SeedBatchTrainer:
         b = {m: run_major(b[m]) for m in names} | {"row": run_major(b["row"])}
         h0 = self._start_states(b["row"], owing)
         runs = [*owing, owing[0]]             # the blank slot: a detached copy of a run's weights
-        memoryless = self.learners[0].memoryless
-        q = unroll(self.nets.bind(self.nets.params(runs=runs)), b["x"], h0, k, memoryless)
-        with torch.no_grad():
-            q_target = unroll(self.nets.bind(self.nets.params(target=True, runs=runs)),
-                              b["x"], h0, k, memoryless)
+        lr0 = self.learners[0]
         per_sample, _ = semi_mdp_double_q_loss(
-            q, q_target, *(b[m][:, :, k:] for m in names[1:]), self.learners[0].gamma, hyst,
+            *squeezed_q(self.nets.bind(self.nets.params(runs=runs)),
+                        self.nets.bind(self.nets.params(target=True, runs=runs)), b["x"], h0, k,
+                        lr0.memoryless, "next_state_from_zero" in lr0.rules),
+            *(b[m][:, :, k:] for m in names[1:]), self.learners[0].gamma, hyst,
             self.learners[0].hysteresis_form)
         valid = b["valid"][:, :, k:]
         per_slot = per_sample.sum((1, 2)) / valid.sum((1, 2)).clamp(min=1)
@@ -560,8 +560,11 @@ class SeedBatchTrainer:
                 results = self._consume_round(played, hyst)
                 episode += 1
                 evals: list[float | None] = [None] * S
+                resets: list[float | None] = [None] * S
                 if episode % cfg.eval_every == 0:
                     evals = self._evaluate(episode - 1)
+                    if cfg.eval_reset_state:
+                        resets = self._evaluate(episode - 1, reset_state=True)
                 self.wall_time += time.perf_counter() - t0
                 for s, tr in enumerate(self.trainers):
                     train_ret, n, loss = results[s]
@@ -571,6 +574,8 @@ class SeedBatchTrainer:
                     tr.wall_time = self.wall_time
                     row = [episode, tr.ticks, n, train_ret, evals[s], eps, hyst, loss,
                            tr.updates, round(self.wall_time, 3)]
+                    if cfg.eval_reset_state:
+                        row.append(resets[s])
                     tr.rows.append(row)
                     writers[s].writerow([_fmt(v) for v in row])
                     if tb is not None:
@@ -605,16 +610,17 @@ class SeedBatchTrainer:
         for t in self.trainers:
             t.save_checkpoint()
 
-    def _evaluate(self, e: int) -> list[float]:
+    def _evaluate(self, e: int, reset_state: bool = False) -> list[float]:
         """Every run's mean discounted greedy return over ``eval_episodes`` episodes
-        (seeds ``derive_seed(seed, EVAL_STREAM, e, k)``, as a single run's)."""
+        (seeds ``derive_seed(seed, EVAL_STREAM, e, k)``, as a single run's);
+        ``reset_state``: every decision from the zero state."""
         cfg = self.cfg
         params = self.nets.detached()
         vals = np.zeros((self.S, cfg.eval_episodes))
         for k in range(cfg.eval_episodes):
             seeds = [derive_seed(t.cfg.seed, EVAL_STREAM, e, k) for t in self.trainers]
             played = self._episodes(self._eval_worlds, seeds, 0.0, None, params,
-                                    keep_ticks=False)
+                                    keep_ticks=False, reset_state=reset_state)
             for s in range(self.S):
                 vals[s, k] = discounted_return(played[s]["rewards"], cfg.gamma)
         return [float(np.mean(v)) for v in vals]

@@ -22,7 +22,8 @@ Loop (ticks are decision steps, counted over the whole run):
 * after every ``eval_every``-th episode, ``eval_episodes`` greedy episodes on a separate
   env (seeds ``derive_seed(seed, 1, e, k)``) give ``eval_return``, the mean discounted
   return ``sum_t gamma^t r_t`` (the paper's measure). ``train_return`` is the discounted
-  return of the training episode itself;
+  return of the training episode itself. With ``eval_reset_state`` the same episodes are
+  also played with the recurrent state reset at every decision (``eval_return_reset``);
 * after every ``checkpoint_every``-th episode, and when ``checkpoint_minutes`` of wall
   time have passed since the last one (the first after at most
   :data:`FIRST_CHECKPOINT_MINUTES`), and at the end, a checkpoint holds the learner's
@@ -49,6 +50,7 @@ its ``config.yaml`` (saying so on stderr).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import os
@@ -88,6 +90,15 @@ from learners.run_env import make_env
 
 METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_return",
                   "epsilon", "hysteresis", "loss", "updates", "wall_time")
+#: the column a run with ``eval_reset_state`` adds after :data:`METRIC_COLUMNS`: the
+#: same evaluation with the recurrent state reset at every decision.
+RESET_EVAL_COLUMN = "eval_return_reset"
+
+
+def metric_columns(cfg: Config) -> tuple[str, ...]:
+    """The columns of a run's ``metrics.csv``: :data:`METRIC_COLUMNS`, then
+    :data:`RESET_EVAL_COLUMN` where ``cfg.eval_reset_state``."""
+    return METRIC_COLUMNS + ((RESET_EVAL_COLUMN,) if cfg.eval_reset_state else ())
 #: config fields that may differ when resuming (they do not change the trajectory).
 RESUMABLE_CHANGES = ("episodes", "checkpoint_every", "checkpoint_minutes", "video_backend")
 #: minutes to the first wall-time checkpoint of a ``train()`` call at most (then every
@@ -292,7 +303,7 @@ class Trainer:
         tmp = path.with_name(".metrics.csv.tmp")
         with open(tmp, "w", newline="") as f:
             w = csv.writer(f)
-            w.writerow(METRIC_COLUMNS)
+            w.writerow(metric_columns(self.cfg))
             for r in self.rows:
                 w.writerow([_fmt(v) for v in r])
             f.flush()
@@ -308,7 +319,7 @@ class Trainer:
                          "updates": self.updates, "wall_time": self.wall_time,
                          "last_eval": self.last_eval},
             "metrics": [list(r) for r in self.rows],
-            "metric_columns": list(METRIC_COLUMNS),
+            "metric_columns": list(metric_columns(self.cfg)),
         }
 
     def save_checkpoint(self) -> Path:
@@ -376,12 +387,14 @@ class Trainer:
         loss = float(np.mean(losses)) if losses else None
         return ret["sum"], len(ep.ticks), loss
 
-    def evaluate(self, e: int) -> float:
-        """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e)."""
+    def evaluate(self, e: int, *, reset_state: bool = False) -> float:
+        """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e);
+        ``reset_state``: every decision from the zero state."""
         cfg = self.cfg
-        vals = [greedy_episode(self.learner, self.eval_env,
-                               derive_seed(cfg.seed, EVAL_STREAM, e, k)).discounted(cfg.gamma)
-                for k in range(cfg.eval_episodes)]
+        with self.learner.reset_each_decision() if reset_state else contextlib.nullcontext():
+            vals = [greedy_episode(self.learner, self.eval_env,
+                                   derive_seed(cfg.seed, EVAL_STREAM, e, k)).discounted(cfg.gamma)
+                    for k in range(cfg.eval_episodes)]
         return float(np.mean(vals))
 
     # ----------------------------------------------------------------- train
@@ -412,13 +425,17 @@ class Trainer:
         def log(e: int, eps: float, hyst: float, train_ret: float, n: int,
                 loss: float | None, t0: float) -> None:
             """Evaluate (when due) and write the metrics row of finished episode e."""
-            eval_ret = None
+            eval_ret = reset_ret = None
             if self.episode % cfg.eval_every == 0:
                 eval_ret = self.evaluate(e)
                 self.last_eval = eval_ret
+                if cfg.eval_reset_state:
+                    reset_ret = self.evaluate(e, reset_state=True)
             self.wall_time += time.perf_counter() - t0
             row = [self.episode, self.ticks, n, train_ret, eval_ret, eps, hyst, loss,
                    self.updates, round(self.wall_time, 3)]
+            if cfg.eval_reset_state:
+                row.append(reset_ret)
             self.rows.append(row)
             out.writerow([_fmt(v) for v in row])
             csv_file.flush()
@@ -583,3 +600,5 @@ class Trainer:
             writer.add_scalar("train/loss", r["loss"], step)
         if r["eval_return"] is not None:
             writer.add_scalar("eval/return", r["eval_return"], step)
+        if len(row) > len(METRIC_COLUMNS) and row[len(METRIC_COLUMNS)] is not None:
+            writer.add_scalar("eval/return_reset", row[len(METRIC_COLUMNS)], step)

@@ -65,6 +65,12 @@ def whole_episode(learner):
 
 
 # ------------------------------------------------------------------ the target
+def one_pass_loss(q, qt, *args, **kw):
+    """:func:`semi_mdp_double_q_loss` over the [K+1] outputs of one pass each (the
+    paper's rule: step k + 1 holds the next-state values of kept tick k)."""
+    return semi_mdp_double_q_loss(q[..., :-1, :], q[..., 1:, :], qt[..., 1:, :], *args, **kw)
+
+
 def test_semi_mdp_double_q_target_by_hand():
     # one squeezed sequence of 2 kept ticks, 3 actions
     q = torch.tensor([[[1.0, 2.0, 3.0], [0.0, 5.0, 4.0], [7.0, 1.0, 2.0]]], requires_grad=True)
@@ -75,7 +81,7 @@ def test_semi_mdp_double_q_target_by_hand():
     boot = torch.tensor([[1.0, 0.0]])
     allowed = torch.ones(1, 2, 3, dtype=torch.bool)
     valid = torch.ones(1, 2, dtype=torch.bool)
-    per, _ = semi_mdp_double_q_loss(q, qt, act, ret, tau, boot, allowed, valid, 0.9, 1.0)
+    per, _ = one_pass_loss(q, qt, act, ret, tau, boot, allowed, valid, 0.9, 1.0)
     # tick 0: online argmax at step 1 is action 1 -> target Q 20; y = 1.5 + 0.9^3 * 20
     y0 = 1.5 + 0.9**3 * 20.0
     # tick 1: terminated, y = r^c = -1
@@ -83,7 +89,7 @@ def test_semi_mdp_double_q_target_by_hand():
                                rtol=1e-6)
     # the argmax restricted to action 2 -> target Q 30
     allowed[0, 0] = torch.tensor([False, False, True])
-    per, _ = semi_mdp_double_q_loss(q, qt, act, ret, tau, boot, allowed, valid, 0.9, 1.0)
+    per, _ = one_pass_loss(q, qt, act, ret, tau, boot, allowed, valid, 0.9, 1.0)
     assert per[0, 0].item() == pytest.approx((1.5 + 0.9**3 * 30.0 - 3.0) ** 2, rel=1e-6)
 
 
@@ -101,13 +107,13 @@ def test_hysteresis_reference_form_scales_the_td_error_before_squaring():
     zeros = torch.zeros(2, 1)
     args = (torch.zeros(2, 1, dtype=torch.long), zeros, torch.ones(2, 1), zeros,
             torch.ones(2, 1, 1, dtype=torch.bool), torch.ones(2, 1, dtype=torch.bool), 0.9, 0.25)
-    per, _ = semi_mdp_double_q_loss(q, q.detach(), *args)
+    per, _ = one_pass_loss(q, q.detach(), *args)
     # y = 0: TD -5 (negative, scaled by 0.25 then squared) and +5 (weight 1)
     assert per[:, 0].tolist() == pytest.approx([0.0625 * 25.0, 25.0])
     per.sum().backward()
     g = q.grad[:, 0, 0]
     assert (g[0] / -g[1]).item() == pytest.approx(0.25 ** 2)      # gradients: h^2 : 1
-    per, _ = semi_mdp_double_q_loss(q, q.detach(), *args, form="weighted_loss")
+    per, _ = one_pass_loss(q, q.detach(), *args, form="weighted_loss")
     assert per[:, 0].tolist() == pytest.approx([0.25 * 25.0, 25.0])
     with pytest.raises(ValueError, match="hysteresis_form='huber'.*scaled_td"):
         hysteretic_square(td, 0.2, "huber")
@@ -277,7 +283,7 @@ def test_cen_squeeze_and_conditional_vs_unconditional_targets():
 
 
 def _targets(q, qt, b, gamma):
-    per, _ = semi_mdp_double_q_loss(q, qt, b["act"], b["ret"], b["tau"], b["boot"],
+    per, _ = one_pass_loss(q, qt, b["act"], b["ret"], b["tau"], b["boot"],
                                     b["allowed_next"], b["valid"], gamma, 1.0)
     # loss = (y - 0)^2 with q zero at the taken actions -> y = sqrt(loss) for y >= 0
     return per[0].sqrt().tolist()

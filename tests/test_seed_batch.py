@@ -41,7 +41,7 @@ from learners.config import Config
 from learners.registry import make_learner
 from learners.seed_batch import SeedBatchTrainer, check_batch, train_batch
 from learners.sweep import sweep
-from learners.train import Trainer, exploration
+from learners.train import METRIC_COLUMNS, Trainer, exploration
 from macmujoco.envs.vector import SequentialVectorEnv
 
 TINY = dict(env="BoxPushing-v0", backend="abstract", grid_size=4, horizon=30, episodes=24,
@@ -59,6 +59,9 @@ CASES: dict[str, dict[str, Any]] = {
     "dec-hddrqn_zero_gru": dict(trace_state="zero", rnn_type="gru"),
     "dec-hddrqn_burn_in_clip": dict(burn_in=1, grad_clip=1.0),
     "dec-hdrqn_reference": dict(algo="dec-hdrqn", trace_state="reference"),
+    "dec-hddrqn_authors": dict(trace_state="reference", eval_reset_state=True,
+                               authors_rules=["next_state_from_zero", "undiscounted_macro_reward",
+                                              "drop_unfinished", "xavier_init"]),
     "cen-ddrqn_stored": dict(algo="cen-ddrqn"),
     "cen-ddrqn_memoryless": dict(algo="cen-ddrqn", trace_state="memoryless"),
     "cen-ddrqn-uncond_whole": dict(algo="cen-ddrqn-uncond", trace_len=0),
@@ -92,10 +95,18 @@ def state_hash(state: Any) -> str:
     return h.hexdigest()
 
 
+WALL = METRIC_COLUMNS.index("wall_time")
+
+
+def no_wall(row: list) -> list:
+    """A metrics row without its wall time (the columns after it kept)."""
+    return [*row[:WALL], *row[WALL + 1:]]
+
+
 def rows_of(run_dir: Path) -> list[list[str]]:
     """metrics.csv without the wall time."""
     with open(run_dir / "metrics.csv", newline="") as f:
-        return [r[:-1] for r in csv.reader(f)]
+        return [no_wall(r) for r in csv.reader(f)]
 
 
 def batch(tmp: Path, case: str, seeds: list[int], name: str, **kw: Any) -> SeedBatchTrainer:
@@ -106,7 +117,7 @@ def batch(tmp: Path, case: str, seeds: list[int], name: str, **kw: Any) -> SeedB
 
 
 def fingerprint(trainer: Trainer) -> tuple:
-    return (state_hash(trainer.learner.state_dict()), [r[:-1] for r in trainer.rows])
+    return (state_hash(trainer.learner.state_dict()), [no_wall(r) for r in trainer.rows])
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -159,8 +170,11 @@ def single_rounds_run(cfg: Config, run_dir: Path) -> Trainer:
         eps, hyst = exploration(cfg, e)
         ret, n, loss = t._consume_episode(got[0], hyst)
         t.episode += 1
-        ev = t.evaluate(e) if t.episode % cfg.eval_every == 0 else None
+        due = t.episode % cfg.eval_every == 0
+        ev = t.evaluate(e) if due else None
         t.rows.append([t.episode, t.ticks, n, ret, ev, eps, hyst, loss, t.updates, 0.0])
+        if cfg.eval_reset_state:
+            t.rows[-1].append(t.evaluate(e, reset_state=True) if due else None)
     return t
 
 
@@ -176,7 +190,8 @@ def _leaves(v: Any, path: str = "") -> Any:
 
 
 @pytest.mark.parametrize("case", ["dec-hddrqn_stored", "dec-hddrqn_whole", "dec-hdrqn_reference",
-                                  "cen-ddrqn_stored", "cen-ddrqn-uncond_whole"])
+                                  "dec-hddrqn_authors", "cen-ddrqn_stored",
+                                  "cen-ddrqn-uncond_whole"])
 def test_one_seed_is_the_single_run_of_its_rule(case, tmp_path):
     cfg = cfg_of(case, 3)
     got = batch(tmp_path, case, [3], "b").trainers[0]
@@ -184,7 +199,7 @@ def test_one_seed_is_the_single_run_of_its_rule(case, tmp_path):
     discrete = (0, 1, 2, 5, 6, 8)    # episode, ticks, episode ticks, epsilon, hysteresis, updates
     assert [[r[i] for i in discrete] for r in got.rows] == \
         [[r[i] for i in discrete] for r in want.rows]
-    floats = (3, 4, 7)               # train return, eval return, loss
+    floats = (3, 4, 7) + ((10,) if cfg.eval_reset_state else ())  # returns, loss, reset eval
 
     def fl(rows: list) -> np.ndarray:
         return np.array([[np.nan if r[i] is None else r[i] for i in floats] for r in rows])
