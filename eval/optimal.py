@@ -70,3 +70,11 @@ def write_optimal(cfg: Config, run_dir: str | Path) -> float | None:
         (Path(run_dir) / "optimal.json").write_text(json.dumps(
             {"discounted": value, "policy": reference_policy(cfg.env), "gamma": cfg.gamma}))
     return value
+
+
+def optimal_output(trainer: Any) -> Path | None:
+    """End-of-run output of a sweep's run (picklable): :func:`write_optimal` into the
+    run directory; returns ``optimal.json`` (None where the domain has no optimum)."""
+    write_optimal(trainer.cfg, trainer.run_dir)
+    path = Path(trainer.run_dir) / "optimal.json"
+    return path if path.is_file() else None

@@ -616,8 +616,8 @@ def train(claims: Sequence[Claim], *, seeds: Sequence[int] | None, launcher: str
     """Sweep every experiment of ``claims`` (or only ``experiments``), a group of
     ``seeds_per_process`` seeds at a time (the batch launcher's group; 1 run per
     group otherwise), archiving each group's finished runs as it ends."""
+    from eval.optimal import optimal_output
     from learners.sweep import sweep
-    from macmujoco.cli.sweep import optimal_output
     names = list(dict.fromkeys(n for c in claims for n in c.experiments))
     if experiments:
         bad = [n for n in experiments if n not in EXPERIMENTS]
@@ -717,21 +717,43 @@ def readme(rows: list[dict[str, Any]]) -> str:
         lines.append(f"| {c.id}: {c.title} | {c.statement} | {c.paper} | {v.ours} | "
                      f"**{v.verdict}** |")
     lines += ["", "## Experiments", "",
-              "| experiment | learner | config | seeds run (protocol) | episodes | wall time "
-              "(s, all seeds) | protocol cut |", "|---|---|---|---|---|---|---|"]
+              "Per experiment over its seeds: final score IQM [95% CI] (raw, then divided by "
+              "the scripted optimum); how many seeds ever reach 95% of the optimum and the "
+              "median episode of the first time; of the evaluations after that first time, "
+              "the median fraction at 95% (*held*); for the authors'-code runs the same "
+              "with the state reset at every decision. Wall time: the sum over seeds of "
+              "each run's training time (a seed batch shares one process).", "",
+              "| experiment | learner | config | seeds run (protocol) | episodes | final IQM | "
+              "normalised IQM | at 95% (median first episode) | held | reset state: final "
+              "IQM, at 95%, held | wall time (s) | protocol cut |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     seen: set[str] = set()
     for r in rows:
         for name in r["claim"].experiments:
             if name in seen:
                 continue
             seen.add(name)
-            e, runs = EXPERIMENTS[name], r["runs"].get(name, [])
-            over = " ".join(f"`{o}`" for o in e.overrides) or "-"
-            eps = str(int(runs[0].episodes[-1])) if runs else "-"
-            wall = f"{sum(x.wall_time for x in runs):.0f}" if runs else "-"
-            lines.append(f"| {name} | {e.label} | `{e.preset}` {over} | {len(runs)} "
-                         f"({e.seeds}) | {eps} | {wall} | {e.cut or '-'} |")
+            lines.append(_experiment_row(EXPERIMENTS[name], r["runs"].get(name, [])))
     return "\n".join(lines) + "\n"
+
+
+def _experiment_row(e: Experiment, runs: list[Run]) -> str:
+    over = " ".join(f"`{o}`" for o in e.overrides) or "-"
+    head = f"| {e.name} | {e.label} | `{e.preset}` {over} | {len(runs)} ({e.seeds}) |"
+    if not runs:
+        return head + " - | - | - | - | - | - | - | " + (e.cut or "-") + " |"
+    s = summary(runs)
+    hit = f"{s['reached']}/{s['n']} ({s['median_first_hit']:.0f})" if s["reached"] else \
+        f"0/{s['n']}"
+    reset = "-"
+    if all(x.reset is not None for x in runs):
+        t = summary(runs, reset=True)
+        reset = (f"{fmt(t['final'])}, {t['reached']}/{t['n']}"
+                 + (f" ({t['median_first_hit']:.0f}), {_pct(t['held_median'])}"
+                    if t["reached"] else ""))
+    return (f"{head} {s['episodes']} | {fmt(s['final'])} | "
+            f"{fmt(s['final_normalised'], 'iqm', 3)} | {hit} | {_pct(s['held_median'])} | "
+            f"{reset} | {s['wall_time_s']:.0f} | {e.cut or '-'} |")
 
 
 def _machine() -> str:

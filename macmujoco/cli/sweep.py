@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
-from eval.optimal import write_optimal
+from eval.optimal import optimal_output
 from eval.plot import plot_runs
 from learners.cli import add_sweep_parser as add_parser
 from learners.cli import config_from_args, default_run_name, parse_seeds
@@ -20,14 +19,6 @@ from learners.sweep import parse_grid, sweep
 from macmujoco.cli.train import end_of_run_outputs
 
 __all__ = ["add_parser", "run"]
-
-
-def optimal_output(trainer: Any) -> Path | None:
-    """End-of-run output of a sweep's run: the scripted optimum into ``optimal.json``
-    (for the curves and ``macmujoco report``)."""
-    write_optimal(trainer.cfg, trainer.run_dir)
-    path = Path(trainer.run_dir) / "optimal.json"
-    return path if path.is_file() else None
 
 
 def run(args: argparse.Namespace) -> int:
