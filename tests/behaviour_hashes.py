@@ -2,8 +2,8 @@
 
 A behaviour-preserving change (a restructuring, a speed-up) must leave every tick of
 every environment unchanged: :func:`episode_hash` hashes, tick by tick, every
-observation, reward, termination, truncation, every ``infos`` entry and ``state()`` of
-one episode run with a scripted or a seeded random policy. ``tests/data/
+observation, reward, termination, truncation, every ``infos`` entry (in its recorded
+form: :func:`recorded_infos`) and ``state()`` of one episode run with a scripted or a seeded random policy. ``tests/data/
 behaviour_hashes.json`` holds the fingerprints of the code they were recorded on;
 ``tests/test_behaviour_hashes.py`` checks them. After a change that is *meant* to change
 behaviour, record them again (and say so in the commit):
@@ -24,6 +24,7 @@ import numpy as np
 
 import macmujoco
 from macmujoco.policies import make_policy
+from macmujoco.status import UNSTABLE, describe_status, reason_code
 
 DATA = Path(__file__).parent / "data" / "behaviour_hashes.json"
 
@@ -77,6 +78,24 @@ def feed(h: Any, x: Any) -> None:
         h.update(f"{type(x).__name__}:{x!r}".encode())
 
 
+def recorded_infos(env: Any, infos: dict[str, dict]) -> dict[str, dict]:
+    """``infos`` in the form the fingerprints were recorded in (issue 30 made the status
+    and reason integer codes and added ``ready``): the status by name, the reason in
+    words (``env.reason``), without ``ready``. The hash still covers every entry: the
+    codes follow from the names and words, and ``ready`` is ``mac_done``."""
+    out = {}
+    for a, info in infos.items():
+        assert info["ready"] is info["mac_done"]
+        old = {k: v for k, v in info.items() if k != "ready"}
+        old["mac_status"] = describe_status(info["mac_status"])
+        old["mac_reason"] = env.reason(a)
+        assert info["mac_reason"] == reason_code(env.status(a), env.reason(a))
+        if "unstable" in info:
+            old["unstable"] = env.reason(a).removeprefix(UNSTABLE + ": ")
+        out[a] = old
+    return out
+
+
 def episode_hash(env_id: str, backend: str, options: dict[str, Any], policy: str,
                  seed: int) -> dict[str, Any]:
     """SHA-256 of one whole episode (every tick's outputs) and its length in ticks."""
@@ -86,12 +105,12 @@ def episode_hash(env_id: str, backend: str, options: dict[str, Any], policy: str
         pol.reset(seed)
         obs, infos = env.reset(seed=seed)
         h = hashlib.sha256()
-        feed(h, (obs, infos, env.state()))
+        feed(h, (obs, recorded_infos(env, infos), env.state()))
         ticks = 0
         while env.agents:
             out = env.step(pol.act(obs, infos))
             obs, infos = out[0], out[4]
-            feed(h, (*out, env.state()))
+            feed(h, (*out[:4], recorded_infos(env, infos), env.state()))
             ticks += 1
     finally:
         env.close()

@@ -98,7 +98,7 @@ def measure(env_id: str, episodes: int, *, grid_size: int = 6, max_tilt: float =
         unstable: list[str] = []
 
         def note(_result: Any, infos: dict, unstable: list[str] = unstable) -> None:
-            unstable.extend(i["unstable"] for i in infos.values() if "unstable" in i)
+            unstable.extend(env.reason(a) for a, i in infos.items() if "unstable" in i)
 
         try:
             with warnings.catch_warnings():  # counted here, not printed per episode

@@ -12,7 +12,7 @@ masses, friction and actuator strength, small sensor noise, start-pose jitter; s
 * Capture Target 4x4 (macro actions): the target captured.
 
 For each it reports the success rate, the mean episode length (ticks), the failures'
-seeds and their last ``mac_reason`` per agent, and the same policy's result without
+seeds and their last failure reasons (``env.reason``) per agent, and the same policy's result without
 randomisation (seed 0) for reference. Units: ticks; wall time in seconds.
 """
 
@@ -31,6 +31,9 @@ import numpy as np
 import macmujoco
 from macmujoco.domains.box_pushing.spec import BIG_BOX_REWARD
 from macmujoco.policies import make_policy, reference_policy, run_episode
+from macmujoco.status import Status
+
+_FAILED = Status.FAILED.code
 
 #: (label, env id, constructor options, success test name)
 CASES: list[tuple[str, str, dict[str, Any], str]] = [
@@ -47,8 +50,8 @@ def episode(env: Any, policy: Any, seed: int, success: str) -> dict[str, Any]:
 
     def note(result: Any, infos: dict) -> None:
         for a, info in infos.items():
-            if info["mac_done"] and info["mac_status"] == "failed":
-                reasons[a].append(info["mac_reason"])
+            if info["mac_done"] and info["mac_status"] == _FAILED:
+                reasons[a].append(env.reason(a))
 
     result = run_episode(env, policy, seed, on_step=note)
     ok = (max(result.rewards) >= BIG_BOX_REWARD - 10) if success == "big_box" \

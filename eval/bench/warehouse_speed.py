@@ -38,6 +38,7 @@ from eval.bench.env_speed import (
 from eval.bench.report import check_counts, speed_parser, write_json
 from macmujoco.domains.warehouse.scene import HUMAN_HANDS
 from macmujoco.policies import reference_policy
+from macmujoco.status import describe_status
 
 GOALS = Goals(ticks_per_s=300.0, mj_step_ratio=1.2)
 
@@ -56,7 +57,8 @@ class _Episodes:
             info = infos[a]
             if info["mac_done"]:
                 name = env.action_names[i][info["cur_mac"]]
-                self.durations[name][(info["mac_ticks"], info["mac_status"])] += 1
+                self.durations[name][(info["mac_ticks"],
+                                      describe_status(info["mac_status"]))] += 1
         if over:
             self.delivered += env.human.received
             self.returns.append(self.ret)

@@ -26,14 +26,29 @@ Semantics of ``step(actions)``
     its macro-action terminated in this tick; it reads a new action next step.
 ``cur_mac`` (int)
     the macro-action (or primitive action) that ran during this tick.
-``mac_status`` (str)
-    ``"running"``, ``"succeeded"``, ``"failed"`` or ``"timed_out"``.
-``mac_reason`` (str)
-    a human-readable reason for the status.
+``ready`` (bool)
+    the agent decides at the next step: the action it is sent there starts (equal to
+    ``mac_done``; True for every agent after ``reset``). An agent not ready ignores
+    the action it is sent.
+``mac_status`` (int)
+    status code (:data:`macmujoco.status.STATUS_NAMES` index: 0 ``"idle"``,
+    1 ``"running"``, 2 ``"succeeded"``, 3 ``"failed"``, 4 ``"timed_out"``);
+    :func:`macmujoco.status.describe_status` names it, ``env.status(agent)`` gives the
+    :class:`~macmujoco.status.Status`.
+``mac_reason`` (int)
+    reason class code (:data:`macmujoco.status.REASON_NAMES` index, e.g. 9
+    ``"blocked"``); :func:`macmujoco.status.describe_reason` names it, and
+    ``env.reason(agent)`` gives the reason in words.
 ``mac_ticks`` (int)
     ticks the current macro-action has run, this tick included.
 ``action_mask`` (np.ndarray of int8, shape (n_actions,))
-    1 for each action the agent may choose next step.
+    1 for each action the agent may choose next step. With ``mask_running=True`` a
+    running agent's mask allows only its running action (``cur_mac``), so a learner
+    that records masked actions records what ran; by default (False) it is the mask
+    of its next choice, which a running agent ignores.
+
+Every ``infos`` value is a number or a NumPy array, so tensor libraries (TorchRL's
+``PettingZooWrapper``, ...) take them as they are.
 
 Observation and ``action_mask`` arrays may be shared between ticks (a frozen
 macro-observation is the same object), so the base class marks every array returned
@@ -42,7 +57,8 @@ return a new or cached array, never a buffer it later writes into.) The Gymnasiu
 joint view returns fresh writable copies.
 
 After ``reset`` every agent is ready: ``mac_done=True``, ``cur_mac=-1``,
-``mac_status="idle"``, ``mac_ticks=0``.
+``ready=True``, ``mac_status=0`` (``"idle"``), ``mac_reason=0``
+(``"episode start"``), ``mac_ticks=0``.
 """
 
 from __future__ import annotations
@@ -56,14 +72,25 @@ from pettingzoo import ParallelEnv
 
 from macmujoco.checks import INT_TYPES, check_choice, check_int_range
 from macmujoco.errors import EpisodeOverError
-from macmujoco.status import Status
+from macmujoco.status import STATUS_CODES, Status, reason_code
 
 ACTION_KINDS = ("macro", "primitive")
 _RUNNING = Status.RUNNING
 
 
+def _only(n: int, a: int) -> np.ndarray:
+    """The read-only int8 mask of ``n`` actions allowing only action ``a``."""
+    m = np.zeros(n, np.int8)
+    m[a] = 1
+    m.flags.writeable = False
+    return m
+
+
 class MacroEnv(ParallelEnv, abc.ABC):
     """Base class of all macmujoco environments (see the module docstring).
+
+    ``mask_running`` (bool, default False): a running agent's ``action_mask`` allows
+    only its running action (see the module docstring).
 
     Subclasses must set, in ``__init__`` before calling :meth:`_setup`:
     ``possible_agents`` (list of names), and call ``_setup(action_names, obs_dim,
@@ -102,11 +129,15 @@ class MacroEnv(ParallelEnv, abc.ABC):
     possible_agents: list[str]
 
     def __init__(self, *, actions: str = "macro", horizon: int = 100,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, mask_running: bool = False) -> None:
         check_choice("actions", actions, ACTION_KINDS)
         check_int_range("horizon", horizon, 1, 10**7)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        if not isinstance(mask_running, (bool, np.bool_)):
+            raise ValueError(f"mask_running={mask_running!r} must be True or False")
+        #: a running agent's ``action_mask`` allows only its running action
+        self.mask_running = bool(mask_running)
         self.action_kind = actions
         self.horizon = int(horizon)
         self.render_mode = render_mode
@@ -131,6 +162,8 @@ class MacroEnv(ParallelEnv, abc.ABC):
         self._full_masks = [np.ones(n, np.int8) for n in self._n_actions]
         for m in self._full_masks:
             m.flags.writeable = False
+        #: ``_only[i][a]``: the read-only mask allowing only action a (mask_running)
+        self._only = [[_only(n, a) for a in range(n)] for n in self._n_actions]
         n = self.n_agents
         self._mac_done = [True] * n
         self._mac_status = [Status.IDLE] * n
@@ -305,6 +338,8 @@ class MacroEnv(ParallelEnv, abc.ABC):
                 o.flags.writeable = False
                 m = masks[i] = mask_of(i)
                 m.flags.writeable = False
+            elif self.mask_running:
+                masks[i] = self._only[i][cur[i]]
         term = self._terminated
         trunc = (not term) and self.tick >= self.horizon
         if term or trunc:
@@ -337,17 +372,29 @@ class MacroEnv(ParallelEnv, abc.ABC):
     def _infos(self) -> dict[str, dict[str, Any]]:
         done, cur, status = self._mac_done, self._cur_mac, self._mac_status
         reason, ticks, masks = self._mac_reason, self._mac_ticks, self._masks
+        codes = STATUS_CODES
         return {
             a: {
                 "mac_done": done[i],
+                "ready": done[i],
                 "cur_mac": cur[i],
-                "mac_status": status[i]._value_,
-                "mac_reason": reason[i],
+                "mac_status": codes[status[i]],
+                "mac_reason": reason_code(status[i], reason[i]),
                 "mac_ticks": ticks[i],
                 "action_mask": masks[i],
             }
             for i, a in enumerate(self.possible_agents)
         }
+
+    def status(self, agent: str) -> Status:
+        """How ``agent``'s macro-action stands after the last tick (its code is
+        ``infos[agent]["mac_status"]``)."""
+        return self._mac_status[self._agent_index(agent)]
+
+    def reason(self, agent: str) -> str:
+        """Why ``agent``'s macro-action stands as it does, in words (its class is
+        ``infos[agent]["mac_reason"]``)."""
+        return self._mac_reason[self._agent_index(agent)]
 
     def state(self) -> np.ndarray:
         """Global state of the world (for centralized learners), float32."""

@@ -20,8 +20,8 @@ other tools).
 
 Faults (every MuJoCo env): a robot that has tipped over (base tilted more than 30
 degrees), has left the arena (centre beyond the walls) or whose arm lost its grasp of
-the tool it carried ends its macro-action FAILED with that reason in ``mac_reason``
-(``"tipped over (...)"``, ``"left the arena (...)"``, ``"lost grasp: ..."``; see
+the tool it carried ends its macro-action FAILED with that reason (``env.reason(agent)``; class code
+``infos[agent]["mac_reason"]`` 5, 6 or 7) (``"tipped over (...)"``, ``"left the arena (...)"``, ``"lost grasp: ..."``; see
 :data:`macmujoco.status.FAULTS`), instead of a stall's "blocked". What follows is
 decided by the physical state, not by a latch: while the robot stays tipped or
 outside, each later macro-action of it ends FAILED with the same reason in its first
@@ -35,9 +35,10 @@ Instability (every MuJoCo env): a tick whose physics raises
 state; about 1 in 1000 random-policy Warehouse episodes, when a dropped tool hits the
 floor) does not escape ``step``: the simulation is put back to the state at the tick's
 start (so ``render`` and ``state()`` stay finite), every running macro-action ends
-FAILED with ``mac_reason`` ``"simulation unstable: ..."``, and the episode ends
-truncated (reward 0, every agent truncated, not terminated; the observations those of
-the tick's start) with ``infos[agent]["unstable"]`` holding the error's message, and a
+FAILED with the reason ``"simulation unstable: <the error's message>"``
+(``env.reason(agent)``; ``mac_reason`` code 8), and the episode ends truncated (reward 0,
+every agent truncated, not terminated; the observations those of the tick's start) with
+``infos[agent]["unstable"]`` True (a key only that step has), and a
 ``RuntimeWarning``. This changes the returns of those episodes only (the alternative, the
 error, stopped a training run, and a bitwise-reproducible ``--resume`` met it again);
 every other episode is bitwise unchanged.
@@ -106,8 +107,10 @@ class MujocoMacroEnv(MacroEnv):
                  render_mode: str | None = None,
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
-                 frame_every: int = 1, randomize: Any = None) -> None:
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+                 frame_every: int = 1, randomize: Any = None,
+                 mask_running: bool = False) -> None:
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         mask_running=mask_running)
         #: the randomisation ranges (None: off)
         self.randomize: Randomization | None = parse_randomization(randomize)
         #: the last reset's draw (None while off or before the first reset)
@@ -194,7 +197,7 @@ class MujocoMacroEnv(MacroEnv):
         self.agents = []
         infos = self._infos()
         for info in infos.values():
-            info["unstable"] = message
+            info["unstable"] = True
         return (dict(zip(agents, self._obs)), dict.fromkeys(agents, 0.0),
                 dict.fromkeys(agents, False), dict.fromkeys(agents, True), infos)
 

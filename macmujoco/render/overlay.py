@@ -20,7 +20,7 @@ import numpy as np
 
 Color = tuple[int, int, int]
 
-#: Text colour per macro-action status (``infos[agent]["mac_status"]``).
+#: Text colour per macro-action status name (``describe_status(infos[agent]["mac_status"])``).
 STATUS_COLORS: dict[str, Color] = {
     "idle": (190, 190, 190),
     "running": (255, 255, 255),
@@ -106,6 +106,16 @@ class AgentLabel:
         return f"{self.agent}: {self.action} [{self.status}]"
 
 
+def status_label(status: Any) -> str:
+    """The name of a ``mac_status`` entry: its code's name (``"running"``, ...), or the
+    name itself when it is already one."""
+    if isinstance(status, str):
+        return status
+    from macmujoco.status import describe_status
+
+    return describe_status(status)
+
+
 def agent_labels(env: Any, infos: dict[str, dict]) -> list[AgentLabel]:
     """Labels from a MacroEnv and its last ``infos``: ``env.action_names[i][cur_mac]``.
 
@@ -116,7 +126,7 @@ def agent_labels(env: Any, infos: dict[str, dict]) -> list[AgentLabel]:
         info = infos[agent]
         cur = int(info["cur_mac"])
         action = env.action_names[i][cur] if cur >= 0 else "-"
-        out.append(AgentLabel(agent, action, str(info["mac_status"])))
+        out.append(AgentLabel(agent, action, status_label(info["mac_status"])))
     return out
 
 

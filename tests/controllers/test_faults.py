@@ -10,7 +10,7 @@ from macmujoco.controllers.arm import Grasp, Place
 from macmujoco.controllers.mobile import DriveForward, GoToPose, Wait
 from macmujoco.domains.warehouse.tool_table import table_scene
 from macmujoco.sim.fetch import reset_with_fetch
-from macmujoco.status import FAULTS, Outcome, Status
+from macmujoco.status import FAULTS, Outcome, Status, describe_status
 from tests.controllers.test_controllers import arena
 
 
@@ -96,10 +96,10 @@ def test_the_env_reports_a_tipped_robot_in_mac_reason():
     shove(env.sim, "tb0/", (90.0, 0.0, 0.0), until=0.1)
     stay = {"robot_0": 7, "robot_1": 7}
     _, _, _, _, infos = env.step(stay)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert infos["robot_0"]["mac_reason"].startswith("tipped over")
-    assert infos["robot_1"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert env.reason("robot_0").startswith("tipped over")
+    assert describe_status(infos["robot_1"]["mac_status"]) == "succeeded"
     env.sim.control_hooks.clear()
     _, _, _, _, infos = env.step(stay)  # still lying there: its next action fails at once
-    assert infos["robot_0"]["mac_reason"].startswith("tipped over")
+    assert env.reason("robot_0").startswith("tipped over")
     assert np.isfinite(env.state()).all()

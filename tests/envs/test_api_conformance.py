@@ -20,6 +20,7 @@ import macmujoco
 from macmujoco.domains import DOMAINS
 from macmujoco.errors import EpisodeOverError
 from macmujoco.registry import ENVS, has_backend
+from macmujoco.status import describe_reason, describe_status
 
 #: rollout lengths (ticks) per backend for the property checks
 CYCLES = {"abstract": 200, "mujoco": 8}
@@ -158,7 +159,7 @@ def test_identity_and_spaces(env_id, backend, kind):
         assert env.action_space(a).n == env.n_actions[i] == len(env.action_names[i])
         info = infos[a]
         assert info["mac_done"] is True and info["cur_mac"] == -1
-        assert info["mac_status"] == "idle" and info["mac_ticks"] == 0
+        assert describe_status(info["mac_status"]) == "idle" and info["mac_ticks"] == 0
         assert info["action_mask"].dtype == np.int8
         assert info["action_mask"].shape == (env.n_actions[i],)
     state = env.state()
@@ -193,10 +194,12 @@ def test_step_semantics_over_a_rollout(env_id, backend, kind):
         for i, a in enumerate(agents):
             info = infos[a]
             assert env.observation_space(a).contains(obs[a])
-            assert info["mac_status"] in ("running", "succeeded", "failed", "timed_out")
-            assert isinstance(info["mac_reason"], str) and info["mac_reason"]
+            assert describe_status(info["mac_status"]) in ("running", "succeeded", "failed", "timed_out")
+            assert type(info["mac_status"]) is int and type(info["mac_reason"]) is int
+            assert describe_reason(info["mac_reason"]) and env.reason(a)
+            assert info["ready"] is info["mac_done"]
             assert 0 <= info["cur_mac"] < env.n_actions[i]
-            assert (info["mac_status"] == "running") == (not info["mac_done"])
+            assert (describe_status(info["mac_status"]) == "running") == (not info["mac_done"])
             ticks[a] = 1 if prev_done[a] else ticks[a] + 1
             assert info["mac_ticks"] == ticks[a]
             if not info["mac_done"]:  # frozen macro-observation

@@ -11,6 +11,7 @@ import pytest
 
 import macmujoco
 from macmujoco.errors import EpisodeOverError
+from macmujoco.status import describe_reason, describe_status
 
 
 def _one_shot_nan():
@@ -39,9 +40,11 @@ def test_unstable_tick_ends_the_episode_truncated(env_id, kwargs):
     assert all(trunc.values()) and not any(term.values())
     assert set(rew.values()) == {0.0} and env.agents == []
     for a in env.possible_agents:
-        assert "simulation unstable at tick" in infos[a]["unstable"]
-        assert infos[a]["mac_status"] == "failed" and infos[a]["mac_done"]
-        assert infos[a]["mac_reason"].startswith("simulation unstable")
+        assert infos[a]["unstable"] is True
+        assert "simulation unstable at tick" in env.reason(a)
+        assert describe_reason(infos[a]["mac_reason"]) == "simulation unstable"
+        assert describe_status(infos[a]["mac_status"]) == "failed" and infos[a]["mac_done"]
+        assert env.reason(a).startswith("simulation unstable")
         np.testing.assert_array_equal(obs2[a], obs[a])
     # put back to the tick's start: finite, the state it had
     np.testing.assert_array_equal(env.sim.data.qpos, start_qpos)

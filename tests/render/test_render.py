@@ -25,6 +25,7 @@ from macmujoco.render import (
     write_video,
 )
 from macmujoco.render.renderer import FAST_OFF_FLAGS
+from macmujoco.status import Status
 
 # A grey floor seen from straight above, with a red box in the middle of the view and a
 # blue box in the +x (right-hand) part of the image.
@@ -198,8 +199,8 @@ def test_agent_labels_from_env_infos():
         possible_agents = ["robot_0", "robot_1"]
         action_names = [["Go", "Push"], ["Go", "Push"]]
 
-    infos = {"robot_0": {"cur_mac": 1, "mac_status": "running"},
-             "robot_1": {"cur_mac": -1, "mac_status": "idle"}}
+    infos = {"robot_0": {"cur_mac": 1, "mac_status": Status.RUNNING.code},
+             "robot_1": {"cur_mac": -1, "mac_status": Status.IDLE.code}}
     labels = agent_labels(Env(), infos)
     assert [lab.text for lab in labels] == ["robot_0: Push [running]", "robot_1: - [idle]"]
 

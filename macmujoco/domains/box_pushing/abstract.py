@@ -163,10 +163,12 @@ class AbstractBoxPushingEnv(MacroEnv):
                 "name": "box_pushing_abstract_v0"}
 
     def __init__(self, grid_size: int = 10, actions: str = "macro",
-                 horizon: int | None = None, render_mode: str | None = None) -> None:
+                 horizon: int | None = None, render_mode: str | None = None,
+                 mask_running: bool = False) -> None:
         if horizon is None:
             horizon = PRIMITIVE_HORIZON if actions == "primitive" else MACRO_HORIZON
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         mask_running=mask_running)
         self.layout = layout(grid_size)
         self.grid_size = self.layout.grid_size
         self.waypoints = self.layout.waypoints()

@@ -175,11 +175,13 @@ class BoxPushingEnv(MujocoMacroEnv):
                  render_size: tuple[int, int] = (480, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1, randomize: Any = None,
-                 allow_unvalidated_timestep: bool = False) -> None:
+                 allow_unvalidated_timestep: bool = False,
+                 mask_running: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
-                         randomize=randomize)
+                         randomize=randomize,
+                         mask_running=mask_running)
         check_choice("observation", observation, OBSERVATIONS)
         self.observation_kind = observation
         self.spec = scene_spec(grid_size, cell_size)

@@ -39,6 +39,9 @@ import numpy as np
 from macmujoco.domains.box_pushing.abstract import AbstractBoxPushingEnv
 from macmujoco.domains.box_pushing.spec import EAST, NORTH, WEST, layout
 from macmujoco.envs.policy import Policy
+from macmujoco.status import Status
+
+_SUCCEEDED = Status.SUCCEEDED.code
 
 _MOVE_TO_SMALL = (0, 1)
 _MOVE_TO_BIG = (2, 3)
@@ -136,7 +139,7 @@ class BoxPushingOptimal(Policy):
             info = infos[a]
             if (step[i] < len(plans[i]) and info["mac_done"]
                     and info["cur_mac"] == plans[i][step[i]]
-                    and info["mac_status"] == "succeeded"):
+                    and info["mac_status"] == _SUCCEEDED):
                 step[i] += 1
         arrived = [step[i] == len(plans[i]) for i in (0, 1)]
         out = {}

@@ -129,8 +129,10 @@ class AbstractCaptureTargetEnv(MacroEnv):
 
     def __init__(self, grid_size: int = 10, actions: str = "macro", horizon: int = 60,
                  flicker: float = 0.3, noise: float = 0.1,
-                 render_mode: str | None = None) -> None:
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+                 render_mode: str | None = None,
+                 mask_running: bool = False) -> None:
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         mask_running=mask_running)
         self.grid_size = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
         self.flicker = check_probability("flicker", flicker)
         self.noise = check_probability("noise", noise)

@@ -190,11 +190,13 @@ class CaptureTargetEnv(MujocoMacroEnv):
                  render_size: tuple[int, int] = (640, 480), camera: str = "overview",
                  overlay: bool = False, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1, randomize: Any = None,
-                 allow_unvalidated_timestep: bool = False) -> None:
+                 allow_unvalidated_timestep: bool = False,
+                 mask_running: bool = False) -> None:
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
-                         randomize=randomize)
+                         randomize=randomize,
+                         mask_running=mask_running)
         self.grid_size = n = check_int_range("grid_size", grid_size, MIN_SIZE, MAX_SIZE)
         self.flicker = check_probability("flicker", flicker)
         self.noise = check_probability("noise", noise)

@@ -144,9 +144,11 @@ class AbstractWarehouseEnv(MacroEnv):
                 "name": "warehouse_tool_delivery_abstract_v0"}
 
     def __init__(self, turtlebot_speed: float = 0.6, horizon: int = 150,
-                 actions: str = "macro", render_mode: str | None = None) -> None:
+                 actions: str = "macro", render_mode: str | None = None,
+                 mask_running: bool = False) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
-        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode)
+        super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
+                         mask_running=mask_running)
         if isinstance(turtlebot_speed, bool) or not isinstance(
                 turtlebot_speed, (int, float, np.floating, np.integer)) \
                 or not 0.0 < float(turtlebot_speed) <= 10.0:

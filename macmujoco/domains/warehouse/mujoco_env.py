@@ -212,13 +212,15 @@ class WarehouseEnv(MujocoMacroEnv):
                  overlay: bool = False, inset: bool = True, search_scan: float = 2.5,
                  arm_speed: float = 1.0, frame_callback: Callable[[Any], None] | None = None,
                  frame_every: int = 1, randomize: Any = None,
-                 allow_unvalidated_timestep: bool = False, human_hand: str = "mocap") -> None:
+                 allow_unvalidated_timestep: bool = False, human_hand: str = "mocap",
+                 mask_running: bool = False) -> None:
         check_choice("actions", actions, ("macro",))  # the domain has no primitive version
         check_choice("human_hand", human_hand, HUMAN_HANDS)
         super().__init__(actions=actions, horizon=horizon, render_mode=render_mode,
                          render_size=render_size, camera=camera, overlay=overlay,
                          frame_callback=frame_callback, frame_every=frame_every,
-                         randomize=randomize)
+                         randomize=randomize,
+                         mask_running=mask_running)
         if isinstance(turtlebot_speed, bool) or not isinstance(
                 turtlebot_speed, (int, float, np.floating, np.integer)) \
                 or not 0.0 < float(turtlebot_speed) <= 0.9:

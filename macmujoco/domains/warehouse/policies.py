@@ -48,6 +48,9 @@ from macmujoco.domains.warehouse.spec import (
     WAIT_T,
 )
 from macmujoco.envs.policy import Policy
+from macmujoco.status import Status
+
+_SUCCEEDED = Status.SUCCEEDED.code
 
 FETCH_PLAN = (SEARCH_0, PASS_1, SEARCH_1, PASS_0, SEARCH_2, PASS_1)
 
@@ -73,7 +76,7 @@ class WarehouseScripted(Policy):
         fetch = self.agents[2]
         info = infos[fetch]
         if self._issued is not None and info["mac_done"]:
-            if info["mac_status"] == "succeeded":
+            if info["mac_status"] == _SUCCEEDED:
                 self._k = self._issued + 1
             self._issued = None
         if self._k >= len(FETCH_PLAN):

@@ -33,6 +33,7 @@ from macmujoco.domains.box_pushing.spec import (
     observation_of,
 )
 from macmujoco.policies import discounted_return, make_policy, run_episode
+from macmujoco.status import describe_status
 
 M2S0, M2S1, M2B0, M2B1, PUSH, LEFT, RIGHT, STAY = range(8)
 P_FWD, P_LEFT, P_RIGHT, P_STAY = range(4)
@@ -192,7 +193,7 @@ def test_move_to_arriving_facing_north_ends_on_arrival():
     ticks, total, obs, infos, _ = run_macro(env, M2B0)
     assert ticks == 2 and total == pytest.approx(-0.2)
     assert env.positions()["robot_0"] == (4, 4, NORTH)
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     assert obs["robot_0"].tolist() == obs_of(BIG)
 
 
@@ -203,7 +204,7 @@ def test_move_to_when_already_there_turns_north_in_one_tick(heading):
     ticks, _, obs, infos, _ = run_macro(env, M2S0)
     assert ticks == 1 and env.positions()["robot_0"] == (1, 4, NORTH)
     assert obs["robot_0"].tolist() == obs_of(SMALL)
-    assert infos["robot_0"]["mac_status"] == "succeeded" and env.last_waypoint(0) == 0
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded" and env.last_waypoint(0) == 0
 
 
 def test_move_to_excluded_cells_are_the_box_cells_of_small_box_0s_row():
@@ -238,7 +239,7 @@ def test_move_to_ignores_the_teammate_robots_share_cells():
     env.place(robot_1=(4, 4, NORTH))  # the teammate stands on robot 0's waypoint
     env.place(robot_0=(2, 4, EAST))
     ticks, _, obs, infos, _ = run_macro(env, M2B0)
-    assert ticks == 3 and infos["robot_0"]["mac_status"] == "succeeded"
+    assert ticks == 3 and describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     assert env.positions()["robot_0"] == env.positions()["robot_1"] == (4, 4, NORTH)
     assert obs["robot_0"].tolist() == obs_of(BIG)  # the teammate is not in front
 
@@ -251,12 +252,12 @@ def test_push_arriving_at_the_last_cell_ends_then_a_push_from_it_costs_5():
     # (1,4) -> (9,4): 8 cells; the push ends on the last cell before the wall, no penalty
     assert ticks == 8 and total == pytest.approx(-0.8) and not term
     assert env.positions()["robot_0"] == (9, 4, EAST)
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     assert obs["robot_0"].tolist() == obs_of(WALL)
     ticks, total, obs, infos, _ = run_macro(env, PUSH)
     assert ticks == 1 and total == pytest.approx(-5.1)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "wall" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "wall" in env.reason("robot_0")
     assert env.positions()["robot_0"] == (9, 4, EAST)
 
 
@@ -268,7 +269,7 @@ def test_push_passes_through_the_teammate():
         cells.append((env.positions()["robot_0"][:2], env.positions()["robot_1"][:2]))
         assert r == pytest.approx(-0.1)
     assert cells == [((1, 0), (2, 0)), ((2, 0), (1, 0)), ((3, 0), (0, 0))]
-    assert all(infos[a]["mac_done"] and infos[a]["mac_status"] == "succeeded" for a in A)
+    assert all(infos[a]["mac_done"] and describe_status(infos[a]["mac_status"]) == "succeeded" for a in A)
     assert obs["robot_0"].tolist() == obs["robot_1"].tolist() == obs_of(WALL)
 
 
@@ -281,7 +282,7 @@ def test_small_box_pushed_to_goal_gives_10_and_ends():
     assert term and ticks == 4 and total == pytest.approx(10 - 0.4)
     assert env.positions()["small_box_0"] == (1, 9)
     assert env.positions()["robot_0"][:2] == (1, 8)
-    assert infos["robot_0"]["mac_status"] == "succeeded" and env.agents == []
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded" and env.agents == []
 
 
 def test_small_box_push_checks_nothing_beyond_the_box():
@@ -298,8 +299,8 @@ def test_small_box_from_the_side_costs_5_and_is_undone(kind, fwd, stay):
     env = make(10, actions=kind)
     env.place(robot_0=(0, 5, EAST))  # west of small box 0 at (1, 5)
     obs, r, _, _, infos = step(env, fwd, stay)
-    assert r == pytest.approx(-5.1) and "side" in infos["robot_0"]["mac_reason"]
-    assert infos["robot_0"]["mac_status"] == "failed" and infos["robot_0"]["mac_ticks"] == 1
+    assert r == pytest.approx(-5.1) and "side" in env.reason("robot_0")
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed" and infos["robot_0"]["mac_ticks"] == 1
     assert env.positions()["small_box_0"] == (1, 5)
     assert env.positions()["robot_0"] == (0, 5, EAST)
     assert obs["robot_0"].tolist() == obs_of(SMALL)
@@ -310,8 +311,8 @@ def test_big_box_alone_costs_5_and_does_not_move():
     env.place(robot_0=(4, 4, NORTH), last_waypoints=(2, -1))
     ticks, total, obs, infos, term = run_macro(env, PUSH)
     assert ticks == 1 and total == pytest.approx(-5.1) and not term
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "big box alone" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "big box alone" in env.reason("robot_0")
     assert env.positions()["big_box"] == (4, 5)
     assert env.positions()["robot_0"] == (4, 4, NORTH)
 
@@ -335,14 +336,14 @@ def test_joint_push_needs_both_pushing_at_the_same_tick():
     while not term:
         assert r == pytest.approx(-0.1) and env.pushing_big_box
         assert all(not infos[a]["mac_done"] for a in A)
-        assert all(infos[a]["mac_status"] == "running" and infos[a]["cur_mac"] == PUSH
+        assert all(describe_status(infos[a]["mac_status"]) == "running" and infos[a]["cur_mac"] == PUSH
                    for a in A)
         assert obs["robot_0"] is first  # frozen
         obs, r, term, _, infos = step(env, STAY, STAY)
         rows.append(env.positions()["big_box"][1])
     assert rows == [6, 7, 8, 9] and r == pytest.approx(100 - 0.1)
     assert env.positions()["robot_0"][:2] == (4, 8) and env.positions()["robot_1"][:2] == (5, 8)
-    assert all(infos[a]["mac_done"] and infos[a]["mac_status"] == "succeeded" for a in A)
+    assert all(infos[a]["mac_done"] and describe_status(infos[a]["mac_status"]) == "succeeded" for a in A)
     assert infos["robot_0"]["mac_ticks"] == 4
 
 
@@ -376,7 +377,7 @@ def test_robots_on_the_spots_without_reaching_them_push_alone():
     obs, r, term, _, infos = step(env, PUSH, PUSH)
     assert r == pytest.approx(-10.1) and not term and not env.pushing_big_box
     assert env.positions()["big_box"] == (4, 5)
-    assert all(infos[a]["mac_status"] == "failed" for a in A)
+    assert all(describe_status(infos[a]["mac_status"]) == "failed" for a in A)
     # both must face north
     env.place(robot_1=(5, 4, EAST), last_waypoints=(2, 3))
     _, r, *_ = step(env, PUSH, PUSH)
@@ -448,7 +449,7 @@ def test_primitive_moves_turns_hits_and_the_joint_push_without_latch():
     assert r == pytest.approx(-0.1) and env.positions()["robot_0"] == (0, 0, SOUTH)
     obs, r, _, _, infos = step(env, P_FWD, P_FWD)  # into the wall: undone, -5 each
     assert r == pytest.approx(-10.1) and env.positions()["robot_1"] == (5, 0, SOUTH)
-    assert all(infos[a]["mac_status"] == "failed" for a in A)
+    assert all(describe_status(infos[a]["mac_status"]) == "failed" for a in A)
     assert obs["robot_0"].tolist() == obs_of(WALL)
     env.place(robot_0=(2, 2, NORTH), robot_1=(3, 2, NORTH))  # the cells below the box
     obs, r, term, _, infos = step(env, P_FWD, P_FWD)
@@ -489,7 +490,7 @@ def test_odd_sizes_move_to_ends_on_the_waypoint_cells(n):
     for k in range(4):
         env.reset(seed=0)
         ticks, _, _, infos, _ = run_macro(env, k, max_ticks=3 * n)
-        assert infos["robot_0"]["mac_status"] == "succeeded", (n, k)
+        assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded", (n, k)
         assert env.positions()["robot_0"] == (*lay.waypoints()[k], NORTH)
         assert env.last_waypoint(0) == k
 
@@ -658,6 +659,6 @@ def test_turns_and_stay_last_one_tick():
                             (RIGHT, EAST)):
         obs, r, term, _, infos = step(env, action, STAY)
         i0 = infos["robot_0"]
-        assert i0["mac_done"] and i0["mac_ticks"] == 1 and i0["mac_status"] == "succeeded"
+        assert i0["mac_done"] and i0["mac_ticks"] == 1 and describe_status(i0["mac_status"]) == "succeeded"
         assert i0["cur_mac"] == action and r == pytest.approx(-0.1)
         assert env.positions()["robot_0"] == (1, 1, heading)

@@ -14,6 +14,7 @@ from macmujoco.domains.box_pushing.grid import EAST, NORTH, SOUTH, WEST, yaw_of_
 from macmujoco.domains.box_pushing.scene import build_scene, robot_thrust, scene_spec
 from macmujoco.domains.box_pushing.spec import BIG, BOUNDARY, EMPTY, SMALL, TEAMMATE
 from macmujoco.policies import make_policy
+from macmujoco.status import describe_status
 
 MOVE_SMALL0, MOVE_SMALL1, MOVE_BIG0, MOVE_BIG1, PUSH, LEFT, RIGHT, STAY = range(8)
 P_FORWARD, P_LEFT, P_RIGHT, P_STAY = range(4)
@@ -112,7 +113,7 @@ def test_move_to_big_box_ends_on_the_waypoint_facing_north():
     env.reset(seed=0)
     (obs, rew, term, trunc, infos), _ = run_until_done(env, "robot_0", MOVE_BIG0, STAY)
     info = infos["robot_0"]
-    assert info["mac_status"] == "succeeded", info["mac_reason"]
+    assert describe_status(info["mac_status"]) == "succeeded", env.reason("robot_0")
     assert info["cur_mac"] == MOVE_BIG0 and info["mac_ticks"] >= 2
     x, y, yaw = env.robots[0].pose()
     wx, wy = env.world.waypoint(MOVE_BIG0, 0)
@@ -126,8 +127,8 @@ def test_move_to_fails_when_the_teammate_stands_on_the_waypoint():
     env.reset(seed=0)
     place(env, 1, (2, 2), NORTH)  # robot 1 on robot 0's big-box spot
     (_, _, _, _, infos), _ = run_until_done(env, "robot_0", MOVE_BIG0, STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "blocked by teammate" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "blocked by teammate" in env.reason("robot_0")
 
 
 def test_move_to_small_box_goes_around_the_big_box():
@@ -135,7 +136,7 @@ def test_move_to_small_box_goes_around_the_big_box():
     env.reset(seed=0)
     place(env, 0, (3, 4), WEST)  # north of the big box: the waypoint is south of it
     (_, _, _, _, infos), _ = run_until_done(env, "robot_0", MOVE_SMALL1, STAY)
-    assert infos["robot_0"]["mac_status"] == "succeeded", infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded", env.reason("robot_0")
     assert env.positions()["robot_0"] == (5, 2, NORTH)
     assert env.positions()["big_box"] == (2, 3)  # not disturbed
 
@@ -146,7 +147,7 @@ def test_move_to_goes_around_the_teammate():
     place(env, 1, (2, 2), SOUTH)  # on the straight line from robot 0 to its spot (3, 3)
     x1, y1, _ = env.robots[1].pose()
     (_, _, _, _, infos), _ = run_until_done(env, "robot_0", MOVE_BIG0, STAY)
-    assert infos["robot_0"]["mac_status"] == "succeeded", infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded", env.reason("robot_0")
     assert env.positions()["robot_0"] == (3, 3, NORTH)
     x, y, _ = env.robots[1].pose()
     assert math.hypot(x - x1, y - y1) < 0.01  # never touched
@@ -157,8 +158,8 @@ def test_push_stops_in_the_last_cell_before_the_boundary():
     env.reset(seed=0)
     place(env, 0, (2, 1), WEST)
     (_, rew, _, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
-    assert infos["robot_0"]["mac_status"] == "succeeded"
-    assert "stopped at the boundary" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
+    assert "stopped at the boundary" in env.reason("robot_0")
     assert env.positions()["robot_0"][:2] == (0, 1)
     assert total == pytest.approx(-0.1 * infos["robot_0"]["mac_ticks"])  # no penalty
 
@@ -168,8 +169,8 @@ def test_push_from_the_last_cell_hits_the_boundary():
     env.reset(seed=0)
     place(env, 0, (0, 1), WEST)
     (obs, rew, _, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "hit the boundary" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "hit the boundary" in env.reason("robot_0")
     assert rew["robot_0"] == pytest.approx(-5.1)
     assert int(np.argmax(obs["robot_0"])) == BOUNDARY
 
@@ -180,8 +181,8 @@ def test_push_against_the_big_box_alone_is_penalised_and_moves_nothing():
     place(env, 0, (2, 2), NORTH)
     y0 = env.poses()["big_box"][1]
     (_, rew, term, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert infos["robot_0"]["mac_reason"].startswith("pushed the big box alone")
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert env.reason("robot_0").startswith("pushed the big box alone")
     assert rew["robot_0"] == pytest.approx(-5.1) and not term["robot_0"]
     assert abs(env.poses()["big_box"][1] - y0) < 0.03
 
@@ -195,8 +196,8 @@ def test_two_pushes_carry_the_big_box_into_the_goal():
     assert term["robot_0"] and not trunc["robot_0"] and env.agents == []
     assert rew["robot_0"] == pytest.approx(100 - 0.1)
     for a in ("robot_0", "robot_1"):
-        assert infos[a]["mac_status"] == "succeeded"
-        assert "big box reached the goal" in infos[a]["mac_reason"]
+        assert describe_status(infos[a]["mac_status"]) == "succeeded"
+        assert "big box reached the goal" in env.reason(a)
     assert env.poses()["big_box"][1] >= env.grid.goal_y
 
 
@@ -219,7 +220,7 @@ def test_pushing_a_small_box_into_the_goal_gives_ten():
     place(env, 0, (0, 1), NORTH)
     (_, rew, term, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
     assert term["robot_0"] and rew["robot_0"] == pytest.approx(10 - 0.1)
-    assert "small box 0 reached the goal" in infos["robot_0"]["mac_reason"]
+    assert "small box 0 reached the goal" in env.reason("robot_0")
 
 
 def test_push_into_the_teammate_fails_without_penalty():
@@ -228,8 +229,8 @@ def test_push_into_the_teammate_fails_without_penalty():
     place(env, 0, (1, 1), EAST)
     place(env, 1, (3, 1), WEST)
     (_, rew, _, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "teammate" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "teammate" in env.reason("robot_0")
     assert total == pytest.approx(-0.1 * infos["robot_0"]["mac_ticks"])
 
 
@@ -240,7 +241,7 @@ def test_turns_and_stay_last_one_tick(action, after):
     x0, y0, _ = env.robots[0].pose()
     obs, rew, term, trunc, infos = step(env, action, STAY)
     info = infos["robot_0"]
-    assert info["mac_done"] and info["mac_ticks"] == 1 and info["mac_status"] == "succeeded"
+    assert info["mac_done"] and info["mac_ticks"] == 1 and describe_status(info["mac_status"]) == "succeeded"
     x, y, _ = env.robots[0].pose()
     assert env.positions()["robot_0"] == (0, 1, after)
     assert math.hypot(x - x0, y - y0) < 0.02
@@ -267,8 +268,8 @@ def test_primitive_forward_into_the_wall_is_a_hit():
     env.reset(seed=0)
     place(env, 0, (0, 1), WEST)
     obs, rew, term, trunc, infos = step(env, P_FORWARD, P_STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert "hit the boundary" in infos["robot_0"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert "hit the boundary" in env.reason("robot_0")
     assert rew["robot_0"] == pytest.approx(-5.1)
 
 
@@ -388,8 +389,8 @@ def test_push_stalling_against_a_jammed_small_box_fails_without_penalty():
     env.reset(seed=0)
     place(env, 0, (1, 3), WEST)  # small box 0 is in (0, 3), against the west wall
     (_, _, _, _, infos), total = run_until_done(env, "robot_0", PUSH, STAY)
-    assert infos["robot_0"]["mac_status"] == "failed"
-    assert infos["robot_0"]["mac_reason"].startswith("stalled")
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed"
+    assert env.reason("robot_0").startswith("stalled")
     assert total == pytest.approx(-0.1 * infos["robot_0"]["mac_ticks"])
 
 

@@ -27,6 +27,7 @@ from macmujoco.domains.capture_target.spec import (
     obs_scale,
 )
 from macmujoco.policies import make_policy, run_episode
+from macmujoco.status import describe_status
 
 A = ("robot_0", "robot_1")
 MOVE_TO_TARGET, MSTAY = 0, 1
@@ -348,7 +349,7 @@ def test_move_to_target_does_not_take_the_wrap_around_shortcut():
     env = make(grid_size=10, flicker=1.0, noise=0.0, horizon=100)
     path, infos = _chase(env, (1, 5), (9, 5))
     assert path == [(x, 5) for x in range(2, 10)]  # 8 ticks east, not 2 west
-    assert infos["robot_0"]["mac_ticks"] == 8 and infos["robot_0"]["mac_status"] == "succeeded"
+    assert infos["robot_0"]["mac_ticks"] == 8 and describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     path, infos = _chase(env, (0, 5), (8, 5))  # the wrapped neighbour is flat-closer
     assert path == [(9, 5), (8, 5)] and infos["robot_0"]["mac_ticks"] == 2
     assert env.last_seen(0) == (8, 5)
@@ -368,15 +369,15 @@ def test_move_to_target_runs_frozen_and_ends_on_the_goal_cell():
         cells.append((x, y))
         assert infos["robot_0"]["mac_ticks"] == t and not term["robot_0"]
         if t < 7:
-            assert infos["robot_0"]["mac_status"] == "running"
+            assert describe_status(infos["robot_0"]["mac_status"]) == "running"
             assert not infos["robot_0"]["mac_done"] and obs["robot_0"] is obs0  # frozen
     assert cells[-1] == (5, 2) and infos["robot_0"]["mac_done"]  # 7 ticks = Manhattan
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     assert obs["robot_0"].tolist()[:2] == [np.float32(0.5), np.float32(0.2)]  # fresh
     # started on the goal cell: one tick, no move, succeeded
     _, _, _, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))
     assert infos["robot_0"]["mac_ticks"] == 1 and infos["robot_0"]["mac_done"]
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     assert env.positions()["robot_0"] == (5, 2)
 
 
@@ -405,13 +406,13 @@ def test_move_to_target_slip_applies_after_the_choice_but_not_to_stay():
         _, _, _, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))  # UP, always slips
         cell = env.positions()["robot_0"]
         assert cell in {(1, 2), (3, 2)}
-        assert infos["robot_0"]["mac_status"] == "running"
+        assert describe_status(infos["robot_0"]["mac_status"]) == "running"
         sides.add(cell)
         # on the goal: the stay candidate, no slip, ends
         env.place(robot_0=(2, 5))
         _, _, _, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))
         assert env.positions()["robot_0"] == (2, 5)
-        assert infos["robot_0"]["mac_status"] == "succeeded" and infos["robot_0"]["mac_done"]
+        assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded" and infos["robot_0"]["mac_done"]
     assert sides == {(1, 2), (3, 2)}
     env = make(grid_size=12, flicker=1.0, noise=0.1)
     slips = 0
@@ -431,8 +432,8 @@ def test_move_to_target_with_no_target_ever_seen_ends_at_once():
     _, rew, term, _, infos = env.step(acts(MOVE_TO_TARGET, MOVE_TO_TARGET))
     for i, a in enumerate(A):
         assert infos[a]["mac_done"] and infos[a]["mac_ticks"] == 1
-        assert infos[a]["mac_status"] == "failed"
-        assert "never seen" in infos[a]["mac_reason"]
+        assert describe_status(infos[a]["mac_status"]) == "failed"
+        assert "never seen" in env.reason(a)
         assert env.positions()[a] == before[a]  # no move
         assert env.last_seen(i) is None
     assert env.tick == 1
@@ -450,7 +451,7 @@ def test_goal_memory_updates_only_while_running_move_to_target_and_seeing():
     assert not env.sees_target(0)  # flicker 1 from now on
     # robot 0 saw the target while staying, but has no goal: Move_to_Target ends at once
     _, _, _, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))
-    assert infos["robot_0"]["mac_status"] == "failed" and env.positions()["robot_0"] == (1, 3)
+    assert describe_status(infos["robot_0"]["mac_status"]) == "failed" and env.positions()["robot_0"] == (1, 3)
     # robot 0 sees the target now (at (4, 4)) while starting Move_to_Target: that is its goal
     env.place(target=(4, 4), seen=(True, False))
     env.step(acts(MOVE_TO_TARGET, MSTAY))
@@ -464,7 +465,7 @@ def test_goal_memory_updates_only_while_running_move_to_target_and_seeing():
         ticks += 1
         assert env.last_seen(0) == (4, 4) and not term["robot_0"]
     assert env.positions()["robot_0"] == (4, 4) and ticks == 4  # (1,3) -> (4,4): 4 moves
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     # seen again while running: the goal follows the sighting of that tick
     env.place(robot_0=(4, 4), target=(6, 4), seen=(True, False))
     env.step(acts(MOVE_TO_TARGET, MSTAY))
@@ -472,7 +473,7 @@ def test_goal_memory_updates_only_while_running_move_to_target_and_seeing():
     env.place(target=(5, 6), seen=(True, False))  # mid-run sighting
     _, _, _, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))
     assert env.last_seen(0) == (5, 6) and env.positions()["robot_0"] == (5, 5)
-    assert infos["robot_0"]["mac_status"] == "running"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "running"
     # a Stay that sees the target elsewhere leaves the memory alone
     env.place(robot_0=(5, 6), target=(0, 0), seen=(True, True))
     env.step(acts(MOVE_TO_TARGET, MSTAY))  # still running, seen at (0, 0): new goal
@@ -494,7 +495,7 @@ def test_a_capture_during_a_running_move_to_target_leaves_it_running():
     obs, rew, term, _, infos = env.step(acts(MOVE_TO_TARGET, MSTAY))
     assert env.positions() == {"robot_0": (2, 2), "robot_1": (2, 2), "target": (2, 2)}
     assert rew["robot_0"] == 1.0 and term["robot_0"] and env.tick == 1
-    assert infos["robot_0"]["mac_status"] == "running" and not infos["robot_0"]["mac_done"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "running" and not infos["robot_0"]["mac_done"]
     assert obs["robot_0"] is obs0  # frozen
     assert infos["robot_1"]["mac_done"] and obs["robot_1"][:2].tolist() == [
         np.float32(2 / 6)] * 2

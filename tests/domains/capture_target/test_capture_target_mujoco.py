@@ -16,6 +16,7 @@ from macmujoco.domains.capture_target.mujoco_env import TARGET_BLOCK, CaptureTar
 from macmujoco.domains.capture_target.scene import CELL, PUCK_RADIUS, cell_centre
 from macmujoco.errors import EpisodeOverError
 from macmujoco.policies import make_policy
+from macmujoco.status import describe_status
 
 AGENTS = ("robot_0", "robot_1")
 ROBOT_RADIUS = 0.178
@@ -155,14 +156,14 @@ def test_primitive_moves_refusals_and_stay(prim4: CaptureTargetEnv) -> None:
     _place(prim4, [(*cell_centre(1, 1), math.pi / 2), (*cell_centre(0, 3), 0.0)], (3, 3))
     _, _, _, _, infos = prim4.step({"robot_0": 0, "robot_1": 0})  # up / up into the wall
     assert prim4.positions()["robot_0"] == (1, 2)
-    assert infos["robot_0"]["mac_status"] == "succeeded" and infos["robot_0"]["mac_done"]
-    assert infos["robot_1"]["mac_status"] == "failed"
-    assert "leave the arena" in infos["robot_1"]["mac_reason"]
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded" and infos["robot_0"]["mac_done"]
+    assert describe_status(infos["robot_1"]["mac_status"]) == "failed"
+    assert "leave the arena" in prim4.reason("robot_1")
     x1, y1, _ = prim4.robots[1].pose()
     assert (x1, y1) == pytest.approx(cell_centre(0, 3), abs=0.01)  # it did not move
     before = prim4.robots[0].pose()
     _, _, _, _, infos = prim4.step({"robot_0": 4, "robot_1": 3})  # stay / right
-    assert infos["robot_0"]["mac_reason"] == "stayed"
+    assert prim4.reason("robot_0") == "stayed"
     assert prim4.robots[0].pose()[:2] == pytest.approx(before[:2], abs=0.02)
     assert infos["robot_1"]["cur_mac"] == 3
 
@@ -174,8 +175,8 @@ def test_a_one_cell_move_ends_in_the_goal_cell_whatever_the_heading(
     yaw = math.radians(yaw_deg)
     _place(prim4, [(*cell_centre(1, 1), yaw), (*cell_centre(3, 0), 0.0)], (3, 3))
     _, _, _, _, infos = prim4.step({"robot_0": 0, "robot_1": 4})  # up
-    assert prim4.positions()["robot_0"] == (1, 2), infos["robot_0"]["mac_reason"]
-    assert infos["robot_0"]["mac_status"] == "succeeded"
+    assert prim4.positions()["robot_0"] == (1, 2), prim4.reason("robot_0")
+    assert describe_status(infos["robot_0"]["mac_status"]) == "succeeded"
     final_yaw = prim4.robots[0].pose()[2]
     if yaw_deg in (-90, -150):  # the cell lies behind: it backs up instead of turning round
         assert abs(math.remainder(final_yaw + math.pi / 2, 2 * math.pi)) < 0.5
@@ -190,11 +191,11 @@ def test_primitive_noise_slips_sideways() -> None:
         env.reset(seed=seed)
         _place(env, [(*cell_centre(2, 2), math.pi / 2), (*cell_centre(0, 0), 0.0)], (4, 4))
         _, _, _, _, infos = env.step({"robot_0": 0, "robot_1": 4})  # up, always slips
-        assert "slipped" in infos["robot_0"]["mac_reason"]
+        assert "slipped" in env.reason("robot_0")
         goal = env._move_goal[0]
         assert goal in {(1, 2), (3, 2)}  # left or right of (2, 2), never up
         seen.add(goal)
-        assert "slipped" not in infos["robot_1"]["mac_reason"]  # stay never slips
+        assert "slipped" not in env.reason("robot_1")  # stay never slips
     assert seen == {(1, 2), (3, 2)}
 
 
@@ -205,8 +206,8 @@ def test_move_to_target_fails_when_the_target_was_never_seen() -> None:
     assert all(list(o[2:]) == [-1.0, -1.0] for o in obs.values())
     _, _, _, _, infos = env.step(_both(0))
     for a in AGENTS:
-        assert infos[a]["mac_status"] == "failed"
-        assert infos[a]["mac_reason"] == "the target was never seen"
+        assert describe_status(infos[a]["mac_status"]) == "failed"
+        assert env.reason(a) == "the target was never seen"
 
 
 def test_move_to_target_runs_with_frozen_observations_until_it_reaches_the_cell() -> None:
@@ -228,10 +229,10 @@ def test_move_to_target_runs_with_frozen_observations_until_it_reaches_the_cell(
         for i, a in enumerate(AGENTS):
             if not infos[a]["mac_done"]:
                 running_ticks += 1
-                assert infos[a]["mac_status"] == "running"
+                assert describe_status(infos[a]["mac_status"]) == "running"
                 np.testing.assert_array_equal(obs[a], first[a])  # frozen
             else:
-                assert infos[a]["mac_status"] == "succeeded", infos[a]["mac_reason"]
+                assert describe_status(infos[a]["mac_status"]) == "succeeded", env.reason(a)
                 gx, gy = cell_centre(*goals[i])
                 x, y, _ = env.robots[i].pose()
                 assert math.hypot(x - gx, y - gy) <= env.capture_radius + 1e-9
@@ -287,7 +288,7 @@ def test_goal_memory_updates_only_while_running_move_to_target() -> None:
     seen = env.positions()["target"]
     _, _, _, _, infos = env.step({"robot_0": 0, "robot_1": 1})
     assert env.last_seen(0) == seen and env.last_seen(1) is None
-    assert infos["robot_0"]["mac_status"] == "running"
+    assert describe_status(infos["robot_0"]["mac_status"]) == "running"
 
 
 # ------------------------------------------------------------------ capture

@@ -37,6 +37,7 @@ from macmujoco.domains.warehouse.spec import (
     round_cm,
 )
 from macmujoco.policies import make_policy
+from macmujoco.status import describe_status
 
 TB0, TB1, FETCH = "turtlebot_0", "turtlebot_1", "fetch"
 Z4 = [0.0] * 4
@@ -116,7 +117,7 @@ def test_a_4_8_m_trip(v, ticks):
     assert xs == pytest.approx([1.2 + v * k for k in range(1, ticks)] + [6.0])
     assert env.snapshot()["locations"][1] == AT_WS
     assert env.snapshot()["turtlebots"][1] == WS
-    assert infos[TB1]["mac_ticks"] == ticks and infos[TB1]["mac_status"] == "succeeded"
+    assert infos[TB1]["mac_ticks"] == ticks and describe_status(infos[TB1]["mac_status"]) == "succeeded"
 
 
 def test_the_rounding_edge_does_not_snap():
@@ -158,7 +159,7 @@ def test_go_to_ws_again_lasts_one_tick():
     env = make()
     until_done(env, TB0, tb0=GO_TO_WS)
     n, *_, infos = until_done(env, TB0, tb0=GO_TO_WS)
-    assert n == 1 and infos[TB0]["mac_status"] == "succeeded"
+    assert n == 1 and describe_status(infos[TB0]["mac_status"]) == "succeeded"
 
 
 def test_get_tool_waits_from_its_arrival_tick():
@@ -168,23 +169,23 @@ def test_get_tool_waits_from_its_arrival_tick():
     arrive = ref_trip(TURTLEBOT_STARTS[0], TABLE_SPOTS[0], 0.6)
     assert arrive == 5
     n, total, obs, infos = until_done(env, TB0, tb0=GET_TOOL)
-    assert n == arrive + 10 and infos[TB0]["mac_status"] == "timed_out"
+    assert n == arrive + 10 and describe_status(infos[TB0]["mac_status"]) == "timed_out"
     assert total == -n and env.tick == 15
     assert env.snapshot()["locations"][0] == AT_TABLE
     # chosen while already at the spot: 11 ticks before it times out
     n, *_, infos = until_done(env, TB0, tb0=GET_TOOL)
-    assert n == 11 and infos[TB0]["mac_status"] == "timed_out"
+    assert n == 11 and describe_status(infos[TB0]["mac_status"]) == "timed_out"
 
 
 def test_search_takes_6_ticks_and_the_frozen_fetch():
     env = make()
     n, total, obs, infos = until_done(env, FETCH, fetch=SEARCH_2)
-    assert n == 6 and infos[FETCH]["mac_status"] == "succeeded"
+    assert n == 6 and describe_status(infos[FETCH]["mac_status"]) == "succeeded"
     assert env.snapshot()["table"] == [2] and total == -6
     assert obs[FETCH].tolist() == [1, 0, 0, 0]  # one tool ready
     n, *_, infos = until_done(env, FETCH, fetch=SEARCH_2)  # already found
-    assert n == 6 and infos[FETCH]["mac_status"] == "failed"
-    assert "already found" in infos[FETCH]["mac_reason"]
+    assert n == 6 and describe_status(infos[FETCH]["mac_status"]) == "failed"
+    assert "already found" in env.reason(FETCH)
     until_done(env, FETCH, fetch=SEARCH_0)
     assert env.snapshot()["table"] == [2, 0]
     # both waiting spots are taken: frozen for 6 ticks, nothing is found
@@ -192,8 +193,8 @@ def test_search_takes_6_ticks_and_the_frozen_fetch():
     for _ in range(6):
         obs, r, term, trunc, infos = tick(env, fetch=SEARCH_1)
         ticks.append(infos[FETCH]["mac_done"])
-    assert ticks == [False] * 5 + [True] and infos[FETCH]["mac_status"] == "failed"
-    assert "frozen" in infos[FETCH]["mac_reason"]
+    assert ticks == [False] * 5 + [True] and describe_status(infos[FETCH]["mac_status"]) == "failed"
+    assert "frozen" in env.reason(FETCH)
     assert env.snapshot()["table"] == [2, 0] and not env.snapshot()["found"][1]
     assert obs[FETCH].tolist() == [0, 1, 0, 0]  # two tools ready
 
@@ -220,9 +221,9 @@ def test_pass_is_fifo_and_takes_4_ticks():
     steps, infos, obs = script(env, [(4, GET_TOOL, GET_TOOL, PASS_0)])
     assert [r for r, _ in steps] == [-1] * 4
     assert [d for _, d in steps] == [[0, 0, 0]] * 3 + [[1, 0, 1]]
-    assert infos[FETCH]["mac_status"] == "succeeded" and infos[FETCH]["mac_ticks"] == 4
+    assert describe_status(infos[FETCH]["mac_status"]) == "succeeded" and infos[FETCH]["mac_ticks"] == 4
     assert env.snapshot()["carrying"] == [[1], []]  # the first found goes first
-    assert infos[TB0]["mac_status"] == "succeeded"
+    assert describe_status(infos[TB0]["mac_status"]) == "succeeded"
     assert obs[TB0].tolist() == [0, 0, 1, 0] + Z4 + [0, 1, 0] + [1, 0]  # one tool left
     steps, infos, obs = script(env, [(4, GO_TO_TR, GET_TOOL, PASS_1)])
     assert [d[1:] for _, d in steps] == [[0, 0]] * 3 + [[1, 1]]
@@ -246,7 +247,7 @@ def test_pass_to_a_turtlebot_arriving_on_its_first_tick_succeeds():
     steps, infos, obs = script(env, [(4, GET_TOOL, GO_TO_TR, PASS_0)])  # ticks 6-9
     assert [r for r, _ in steps] == [-1] * 4
     assert [d[0] for _, d in steps] == [0, 0, 0, 1]
-    assert infos[FETCH]["mac_status"] == "succeeded"
+    assert describe_status(infos[FETCH]["mac_status"]) == "succeeded"
     assert env.snapshot()["carrying"][0] == [0] and env.snapshot()["table"] == []
 
 
@@ -258,10 +259,10 @@ def test_pass_to_a_turtlebot_arriving_during_the_pass_costs_10_at_its_end():
     assert env.snapshot()["locations"][0] == AT_TABLE
     assert [r for r, _ in steps] == [-1, -1, -1, -11]  # -10 at the pass's end
     assert [d for _, d in steps] == [[0, 1, 0]] * 3 + [[0, 1, 1]]
-    assert infos[FETCH]["mac_status"] == "failed"
-    assert "not waiting" in infos[FETCH]["mac_reason"]
+    assert describe_status(infos[FETCH]["mac_status"]) == "failed"
+    assert "not waiting" in env.reason(FETCH)
     assert env.snapshot()["table"] == [0] and env.snapshot()["carrying"][0] == []
-    assert infos[TB0]["mac_status"] == "running"  # its Get_Tool goes on
+    assert describe_status(infos[TB0]["mac_status"]) == "running"  # its Get_Tool goes on
 
 
 def test_pass_with_nobody_waiting_and_to_the_other_turtlebot():
@@ -269,14 +270,14 @@ def test_pass_with_nobody_waiting_and_to_the_other_turtlebot():
     env = make()
     steps, infos, _ = script(env, [(4, GO_TO_TR, GO_TO_TR, PASS_0)])
     assert [r for r, _ in steps] == [-1, -1, -1, -11]
-    assert infos[FETCH]["mac_status"] == "failed"
+    assert describe_status(infos[FETCH]["mac_status"]) == "failed"
     # TurtleBot 0 waits at the table, the pass targets TurtleBot 1: -10 (the target
     # counts, not "anybody beside the table")
     env = make()
     script(env, [(6, GET_TOOL, GO_TO_TR, SEARCH_0)])  # TurtleBot 0 waits since tick 4
     steps, infos, _ = script(env, [(4, GET_TOOL, GO_TO_TR, PASS_1)])  # ticks 6-9
     assert [r for r, _ in steps] == [-1, -1, -1, -11]
-    assert "turtlebot_1" in infos[FETCH]["mac_reason"]
+    assert "turtlebot_1" in env.reason(FETCH)
     assert env.snapshot()["table"] == [0]  # the tool stays
 
 
@@ -287,8 +288,8 @@ def test_pass_from_an_empty_table_ends_the_waiting_get_tool_with_nothing():
     steps, infos, obs = script(env, [(4, GET_TOOL, GO_TO_TR, PASS_0)])
     assert [r for r, _ in steps] == [-1] * 4  # no penalty
     assert [d[0::2] for _, d in steps] == [[0, 0]] * 3 + [[1, 1]]
-    assert infos[FETCH]["mac_status"] == "failed" and "no tool" in infos[FETCH]["mac_reason"]
-    assert infos[TB0]["mac_status"] == "failed" and infos[TB0]["mac_ticks"] == 9
+    assert describe_status(infos[FETCH]["mac_status"]) == "failed" and "no tool" in env.reason(FETCH)
+    assert describe_status(infos[TB0]["mac_status"]) == "failed" and infos[TB0]["mac_ticks"] == 9
     assert obs[TB0].tolist() == [0, 0, 1, 0] + Z4 + [0, 0, 0] + [0, 0]
 
 
@@ -302,10 +303,10 @@ def test_a_get_tool_timing_out_as_the_pass_ends_is_not_waiting(start, ok):
     assert [d[0::2] for _, d in steps] == [[0, 0]] * 3 + [[1, 1]]
     if ok:  # ends at tick 13: the tool, no penalty
         assert [r for r, _ in steps] == [-1] * 4
-        assert infos[TB0]["mac_status"] == "succeeded" and env.snapshot()["carrying"][0] == [0]
+        assert describe_status(infos[TB0]["mac_status"]) == "succeeded" and env.snapshot()["carrying"][0] == [0]
     else:  # ends at tick 14, the Get_Tool's timeout tick: -10, the tool stays
         assert [r for r, _ in steps] == [-1, -1, -1, -11]
-        assert infos[TB0]["mac_status"] == "timed_out"
+        assert describe_status(infos[TB0]["mac_status"]) == "timed_out"
         assert env.snapshot()["carrying"][0] == [] and env.snapshot()["table"] == [0]
 
 
@@ -316,7 +317,7 @@ def _load(env, tools, tb=0, fast_tb=GET_TOOL):
     for k in tools:
         until_done(env, FETCH, fetch=SEARCH_0 + k, **acts)
         n, total, _, infos = until_done(env, FETCH, fetch=PASS_0 + tb, **acts)
-        assert infos[FETCH]["mac_status"] == "succeeded", infos[FETCH]["mac_reason"]
+        assert describe_status(infos[FETCH]["mac_status"]) == "succeeded", env.reason(FETCH)
     assert env.snapshot()["carrying"][tb] == list(tools)
 
 

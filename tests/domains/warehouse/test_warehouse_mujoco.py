@@ -34,6 +34,7 @@ from macmujoco.domains.warehouse.spec import (
     WAIT_T,
 )
 from macmujoco.domains.warehouse.turtlebot_macros import GetTool, RouteDrive, route
+from macmujoco.status import describe_status
 
 AGENTS = ("turtlebot_0", "turtlebot_1", "fetch")
 
@@ -62,7 +63,7 @@ def test_search_then_pass_into_a_basket(env):
     obs, infos = env.reset(seed=0)
     # TurtleBot 1 drives to its table spot while the Fetch searches tool 0
     out = _run_until(env, _acts(GO_TO_TR, GET_TOOL, SEARCH_0), "fetch", 10)
-    assert out[4]["fetch"]["mac_status"] == "succeeded", out[4]["fetch"]["mac_reason"]
+    assert describe_status(out[4]["fetch"]["mac_status"]) == "succeeded", env.reason("fetch")
     assert env.snapshot()["table"] == [0]
     assert not env.at_storage(0)
     assert 0 in env.waiting_occupied()
@@ -81,11 +82,11 @@ def test_search_then_pass_into_a_basket(env):
         ticks += 1
         reward += rew["fetch"]
         if infos["turtlebot_1"]["mac_done"]:
-            received.append((ticks, infos["turtlebot_1"]["mac_status"],
-                             infos["turtlebot_1"]["mac_reason"]))
+            received.append((ticks, describe_status(infos["turtlebot_1"]["mac_status"]),
+                             env.reason("turtlebot_1")))
         if infos["fetch"]["mac_done"]:
             break
-    assert infos["fetch"]["mac_status"] == "succeeded", infos["fetch"]["mac_reason"]
+    assert describe_status(infos["fetch"]["mac_status"]) == "succeeded", env.reason("fetch")
     assert reward == -ticks  # no penalty: a TurtleBot was beside the table
     assert 3 <= ticks <= 6
     # physics: the tool rests in the basket, and Get_Tool ended with it
@@ -111,8 +112,8 @@ def test_failed_pass_penalty_and_the_tool_stays(env):
         obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GO_TO_TR, PASS_0))
         rewards.append(rew["fetch"])
     assert rewards == [-1.0, -1.0, -1.0, -11.0]
-    assert infos["fetch"]["mac_done"] and infos["fetch"]["mac_status"] == "failed"
-    assert infos["fetch"]["mac_reason"] == "turtlebot_0 was not waiting at the table"
+    assert infos["fetch"]["mac_done"] and describe_status(infos["fetch"]["mac_status"]) == "failed"
+    assert env.reason("fetch") == "turtlebot_0 was not waiting at the table"
     assert infos["fetch"]["mac_ticks"] == 4
     # a found tool, but TurtleBot 0 is not waiting: penalty at the end, FAILED, tool stays
     env.reset(seed=0)
@@ -121,8 +122,8 @@ def test_failed_pass_penalty_and_the_tool_stays(env):
     assert rew["fetch"] == -1.0
     out = _run_until(env, _acts(GO_TO_TR, GO_TO_TR, PASS_0), "fetch", 5)
     assert out[1]["fetch"] == -11.0
-    assert out[4]["fetch"]["mac_status"] == "failed"
-    assert "turtlebot_0 was not waiting at the table" in out[4]["fetch"]["mac_reason"]
+    assert describe_status(out[4]["fetch"]["mac_status"]) == "failed"
+    assert "turtlebot_0 was not waiting at the table" in env.reason("fetch")
     assert env.snapshot()["table"] == [0] and 0 in env.waiting_occupied()
 
 
@@ -140,9 +141,9 @@ def test_pass_from_an_empty_table_ends_the_waiting_get_tool(env):
         tb1.append(infos["turtlebot_1"]["mac_done"])
     assert rewards == [-1.0] * 4  # no penalty: it was waiting
     assert tb1 == [False] * 3 + [True]
-    assert infos["fetch"]["mac_reason"] == "no tool on the table"
-    assert infos["turtlebot_1"]["mac_status"] == "failed"
-    assert infos["turtlebot_1"]["mac_reason"] == "the Fetch passed from an empty table"
+    assert env.reason("fetch") == "no tool on the table"
+    assert describe_status(infos["turtlebot_1"]["mac_status"]) == "failed"
+    assert env.reason("turtlebot_1") == "the Fetch passed from an empty table"
     assert obs["turtlebot_1"].tolist() == [0, 0, 1, 0] + [0] * 9
 
 
@@ -150,7 +151,7 @@ def test_frozen_fetch_when_both_waiting_spots_are_taken(env):
     env.reset(seed=0)
     for k in (0, 1):
         out = _run_until(env, _acts(GO_TO_TR, GO_TO_TR, SEARCH_0 + k), "fetch", 10)
-        assert out[4]["fetch"]["mac_status"] == "succeeded", out[4]["fetch"]["mac_reason"]
+        assert describe_status(out[4]["fetch"]["mac_status"]) == "succeeded", env.reason("fetch")
     assert env.snapshot()["table"] == [0, 1]
     assert sorted(env.waiting_occupied()) == [0, 1]
     cmd0 = env.fetch.arm_command().copy()
@@ -159,9 +160,9 @@ def test_frozen_fetch_when_both_waiting_spots_are_taken(env):
     statuses = []
     for _ in range(6):
         obs, rew, term, trunc, infos = env.step(_acts(GO_TO_TR, GO_TO_TR, SEARCH_0 + 2))
-        statuses.append(infos["fetch"]["mac_status"])
+        statuses.append(describe_status(infos["fetch"]["mac_status"]))
     assert statuses == ["running"] * 5 + ["failed"]
-    assert infos["fetch"]["mac_reason"] == "table full: frozen"
+    assert env.reason("fetch") == "table full: frozen"
     assert np.array_equal(env.fetch.arm_command(), cmd0)  # frozen: no new arm command
     assert np.linalg.norm(env.fetch.grip_pose()[0] - grip0) < 0.02  # (servos settling)
     assert np.linalg.norm(env.tool_position(2) - tool2) < 1e-3
@@ -210,7 +211,7 @@ def test_observation_encodings_match_the_abstract_semantics(env):
         out = env.step(_acts(GET_TOOL, GO_TO_WS, WAIT_T))
         if out[4]["turtlebot_1"]["mac_done"]:
             break
-    assert out[4]["turtlebot_1"]["mac_status"] == "succeeded"
+    assert describe_status(out[4]["turtlebot_1"]["mac_status"]) == "succeeded"
     assert out[0]["turtlebot_1"] is _TURTLEBOT_OBS[(AT_WS * 7 + 0) * 8 + 0]
     for _ in range(10):
         if env.location(0) == AT_TABLE:
@@ -236,8 +237,8 @@ def test_same_seed_same_actions_is_bitwise_identical():
             acts = {a: int(rng.integers(e.action_space(a).n)) for a in AGENTS}
             obs, rew, term, trunc, infos = e.step(acts)
             rec.append(([o.tobytes() for o in obs.values()], list(rew.values()),
-                        [(i["cur_mac"], i["mac_status"], i["mac_reason"], i["mac_ticks"])
-                         for i in infos.values()], e.state().tobytes(),
+                        [(i["cur_mac"], i["mac_status"], i["mac_reason"], e.reason(a),
+                          i["mac_ticks"]) for a, i in infos.items()], e.state().tobytes(),
                         e.sim.data.qpos.tobytes()))
         e.close()
         return rec
@@ -422,10 +423,10 @@ def test_get_tool_times_out_10_ticks_after_its_arrival_tick(env):
         ticks += 1
         if at_spot is None and isinstance(env._ctrl[0], GetTool) and env._ctrl[0].phase == "wait":
             at_spot = ticks
-    assert infos["turtlebot_0"]["mac_status"] == "timed_out" and ticks == at_spot + 10
+    assert describe_status(infos["turtlebot_0"]["mac_status"]) == "timed_out" and ticks == at_spot + 10
     out = _run_until(env, acts, "turtlebot_0", 20)
     assert out[4]["turtlebot_0"]["mac_ticks"] == 11
-    assert out[4]["turtlebot_0"]["mac_status"] == "timed_out"
+    assert describe_status(out[4]["turtlebot_0"]["mac_status"]) == "timed_out"
     assert env.location(0) == AT_TABLE
 
 
@@ -567,6 +568,6 @@ def test_random_episode_573_is_stable_with_the_servo_hand():
         warnings.simplefilter("error", RuntimeWarning)  # the env warns on an unstable tick
         result = run_episode(env, make_policy("random", env), 573,
                              on_step=lambda _r, infos: unstable.extend(
-                                 i["unstable"] for i in infos.values() if "unstable" in i))
+                                 a for a, i in infos.items() if "unstable" in i))
     assert result.ticks == env.horizon and not unstable
     env.close()
