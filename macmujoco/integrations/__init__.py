@@ -4,6 +4,7 @@
 * :func:`make_torchrl_env`: a batched TorchRL ``EnvBase`` over N worlds of any domain,
   backend and action kind, all agents in one group (``"agents"``; heterogeneous agents
   padded, with an agent id and action masks), distinct seeds per world.
+* :func:`get_task`: the same env as a BenchMARL task (MAPPO, IPPO, QMIX, VDN, IQL, ...).
 """
 
 from __future__ import annotations
@@ -18,12 +19,15 @@ from macmujoco.integrations.options import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
+    from macmujoco.integrations.benchmarl_task import MacMujocoTask
     from macmujoco.integrations.torchrl_env import MacTorchRLEnv
 
-__all__ = ["ACTION_TYPES", "GROUP", "TorchRLOptions", "check_options", "make_torchrl_env"]
+__all__ = ["ACTION_TYPES", "GROUP", "TorchRLOptions", "check_options", "get_task",
+           "make_torchrl_env"]
 
-#: the pip line that installs the tested TorchRL (also ``pip install -e .[benchmarl]``)
-TORCHRL_PIP = "pip install torchrl==0.11.1 tensordict==0.11.0"
+#: the pip line that installs the tested TorchRL and BenchMARL (``pip install -e .[benchmarl]``)
+TORCHRL_PIP = ("pip install torchrl==0.11.1 tensordict==0.11.0 torchvision==0.28.0 "
+               "benchmarl==1.5.2")
 
 
 def make_torchrl_env(env_id: str, backend: str = "abstract", *, actions: str = "macro",
@@ -60,3 +64,24 @@ def make_torchrl_env(env_id: str, backend: str = "abstract", *, actions: str = "
         raise ImportError(f"make_torchrl_env needs TorchRL ({exc}); install it with "
                           f"`{TORCHRL_PIP}` or `pip install -e .[benchmarl]`") from exc
     return MacTorchRLEnv(opts, device=device)
+
+
+def get_task(env_id: str, backend: str = "abstract", *, actions: str = "macro",
+             mask_running: bool = True, agent_id: bool | None = None,
+             **env_options: Any) -> MacMujocoTask:
+    """A BenchMARL task of ``env_id`` (the arguments as :func:`make_torchrl_env`'s;
+    BenchMARL chooses the number of worlds, the seed and the device)."""
+    check_options(env_id, backend, actions=actions, num_envs=1, seed=0,
+                  action_type="categorical", agent_id=agent_id, mask_running=mask_running,
+                  env_options=env_options)
+    try:
+        from macmujoco.integrations.benchmarl_task import MacMujocoTask
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise ImportError(f"get_task needs BenchMARL ({exc}); install it with "
+                          f"`{TORCHRL_PIP}` or `pip install -e .[benchmarl]`") from exc
+    # the name goes into BenchMARL's folder names: no "/" or "="
+    opts = "".join(f"_{k}{v}" for k, v in sorted(env_options.items()))
+    name = f"{env_id.split('-')[0].lower()}_{backend}_{actions}{opts}".replace("/", "-")
+    return MacMujocoTask(name=name, config={
+        "env_id": env_id, "backend": backend, "actions": actions,
+        "mask_running": mask_running, "agent_id": agent_id, "options": dict(env_options)})
