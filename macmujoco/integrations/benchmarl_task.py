@@ -42,7 +42,7 @@ class MacMujocoTask(TaskClass):
                 f"{self.config['env_id']} has discrete actions only (macro-actions or "
                 "primitive moves): use a discrete-action algorithm (MAPPO, IPPO, QMIX, VDN, "
                 "IQL, ...), not a continuous one (MADDPG, MASAC, ...)")
-        from macmujoco.integrations import make_torchrl_env
+        from macmujoco.integrations.torchrl_factory import make_torchrl_env
 
         cfg = copy.deepcopy(self.config)
         return lambda: make_torchrl_env(

@@ -10,6 +10,10 @@ from macmujoco.checks import INT_TYPES
 from macmujoco.domains import DOMAINS
 from macmujoco.envs.spec import BACKENDS
 
+#: the pip line that installs the tested TorchRL and BenchMARL (``pip install -e .[benchmarl]``)
+TORCHRL_PIP = ("pip install torchrl==0.11.1 tensordict==0.11.0 torchvision==0.28.0 "
+               "benchmarl==1.5.2")
+
 #: the action encodings a TorchRL env offers (our domains' actions are discrete)
 ACTION_TYPES = ("categorical", "one_hot")
 #: the one group that holds every agent (heterogeneous agents padded)
