@@ -258,6 +258,8 @@ def archive_runs(exp: Experiment, out: Path, archive: Path) -> list[Path]:
         for name in ("metrics.csv", "config.yaml", "optimal.json", "derived.json"):
             if (run_dir / name).is_file():
                 shutil.copy2(run_dir / name, dest / name)
+        if not (dest / "machine.json").is_file():   # where it trained (archived at its end)
+            (dest / "machine.json").write_text(json.dumps(machine()) + "\n")
         new.append(dest)
     return new
 
@@ -662,7 +664,7 @@ def report_claims(archive: Path, report_dir: Path, claims: Sequence[Claim],
                  "numbers": v.numbers}, indent=1, default=_json) + "\n")
         rows.append({"claim": claim, "verdict": v, "runs": {n: data[n] for n in present},
                      "missing": missing})
-    (report_dir / "README.md").write_text(readme(rows))
+    (report_dir / "README.md").write_text(readme(rows, _machines(rows, archive)))
     return rows
 
 
@@ -694,7 +696,7 @@ def _figures(archive: Path, names: Sequence[str], cdir: Path, full: bool) -> Non
                     optimal={"scripted optimum": opt} if opt is not None else None)
 
 
-def readme(rows: list[dict[str, Any]]) -> str:
+def readme(rows: list[dict[str, Any]], machines: str) -> str:
     """``docs/results/paper/README.md``: the table, then per claim its experiments."""
     lines = [
         "# The paper's claims at the paper's protocol",
@@ -707,7 +709,8 @@ def readme(rows: list[dict[str, Any]]) -> str:
         f"{LAST} greedy evaluations; intervals are 95% percentile bootstraps over seeds "
         f"({REPS} resamples); 'at 95%' means at or above {HIT:.0%} of the scripted optimum.",
         "",
-        f"Machine: {_machine()}.",
+        f"Trained on: {machines}. Wall times are of the runs on those machines, two "
+        "batches sharing the two cores.",
         "",
         "| claim | the paper says | paper's figure | ours | verdict |",
         "|---|---|---|---|---|",
@@ -756,17 +759,33 @@ def _experiment_row(e: Experiment, runs: list[Run]) -> str:
             f"{reset} | {s['wall_time_s']:.0f} | {e.cut or '-'} |")
 
 
-def _machine() -> str:
+def machine() -> dict[str, Any]:
+    """This machine: CPU model, cores, and whether it has AVX-512."""
     import os
-    cpu = platform.processor() or platform.machine()
+    cpu, flags = platform.processor() or platform.machine(), ""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
+            elif line.startswith("flags"):
+                flags = line
+            if cpu and flags:
                 break
     except OSError:
         pass
-    return f"{cpu}, {os.cpu_count()} cores (where the runs' wall times were measured)"
+    return {"cpu": cpu, "cores": os.cpu_count(), "avx512": "avx512f" in flags}
+
+
+def _machines(rows: list[dict[str, Any]], archive: Path) -> str:
+    """The machines the archived runs trained on (their ``machine.json``)."""
+    seen: dict[str, None] = {}
+    for r in rows:
+        for name in r["runs"]:
+            for p in sorted((archive / name).glob("seed_*/machine.json")):
+                m = json.loads(p.read_text())
+                seen[f"{m['cpu']} ({m['cores']} cores, "
+                     f"{'AVX-512' if m['avx512'] else 'no AVX-512'})"] = None
+    return "; ".join(seen) or "none yet"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -38,8 +38,8 @@ def test_train_archives_finished_runs_and_the_report_reads_them(tiny, tmp_path):
     assert sorted(p.relative_to(archive).as_posix() for p in new) == sorted(
         f"{n}/seed_{s}" for n in names for s in (0, 1))
     for p in new:      # metrics, config, optimum; never a checkpoint
-        assert sorted(f.name for f in p.iterdir()) == ["config.yaml", "metrics.csv",
-                                                        "optimal.json"]
+        assert sorted(f.name for f in p.iterdir()) == ["config.yaml", "machine.json",
+                                                        "metrics.csv", "optimal.json"]
     # a second call trains nothing and archives nothing new
     assert rp.train([rp.CLAIMS["A"]], seeds=None, launcher="batch", workers=1,
                     seeds_per_process=2, out=out, archive=archive, experiments=names,
@@ -110,3 +110,21 @@ def test_every_experiment_is_a_valid_config():
     # the running anchor's command: the preset at 8000 episodes
     assert rp.EXPERIMENTS["bp10_dec_authors"].config().episodes == 8000
     assert Path(rp.DEFAULT_ARCHIVE).as_posix() == "docs/results/paper/runs"
+
+
+def test_the_committed_report_is_what_the_committed_runs_give(tmp_path):
+    """``--from-runs`` on ``docs/results/paper/runs`` regenerates, in under a minute,
+    the verdicts committed beside them (``docs/results/paper/<claim>/verdict.json``)."""
+    import time
+    root = Path(__file__).resolve().parents[1] / "docs" / "results" / "paper"
+    t0 = time.perf_counter()
+    assert rp.main(["--from-runs", str(root / "runs"), "--report-dir", str(tmp_path),
+                    "--quiet"]) == 0
+    assert time.perf_counter() - t0 < 60
+    committed = sorted(root.glob("*/verdict.json"))
+    assert committed, "no committed verdicts"
+    for path in committed:
+        want = json.loads(path.read_text())
+        got = json.loads((tmp_path / path.parent.name / "verdict.json").read_text())
+        assert got["verdict"] == want["verdict"] and got["ours"] == want["ours"], path
+    assert (tmp_path / "README.md").read_text() == (root / "README.md").read_text()
