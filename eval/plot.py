@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import csv
 import glob
+import gzip
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import yaml
@@ -52,6 +53,28 @@ class RunCurve:
     returns: np.ndarray
 
 
+#: a run's metrics file names: as training writes it, or gzipped (archived runs).
+METRICS_FILES = ("metrics.csv", "metrics.csv.gz")
+
+
+def metrics_file(run_dir: str | Path) -> Path | None:
+    """The run's ``metrics.csv`` or, where only that exists, ``metrics.csv.gz``."""
+    for name in METRICS_FILES:
+        p = Path(run_dir) / name
+        if p.is_file():
+            return p
+    return None
+
+
+def open_metrics(run_dir: str | Path) -> IO[str]:
+    """The run's metrics as a text file for ``csv`` (gzipped or not)."""
+    p = metrics_file(run_dir)
+    if p is None:
+        raise FileNotFoundError(f"{str(Path(run_dir) / 'metrics.csv')!r} is missing: is "
+                                f"{str(run_dir)!r} a run directory?")
+    return gzip.open(p, "rt", newline="") if p.suffix == ".gz" else open(p, newline="")
+
+
 def expand_runs(patterns: Sequence[str | Path]) -> list[Path]:
     """Run directories from paths/globs; a directory of runs (a sweep) expands to its
     sub-directories holding ``metrics.csv``. Raises FileNotFoundError if none match."""
@@ -60,10 +83,11 @@ def expand_runs(patterns: Sequence[str | Path]) -> list[Path]:
         matches = sorted(glob.glob(str(pat))) or [str(pat)]
         for m in matches:
             p = Path(m)
-            if (p / "metrics.csv").is_file():
+            if metrics_file(p) is not None:
                 out.append(p)
             elif p.is_dir():
-                out.extend(sorted(q.parent for q in p.glob("*/metrics.csv")))
+                out.extend(sorted({q.parent for name in METRICS_FILES
+                                   for q in p.glob(f"*/{name}")}))
     seen: dict[Path, None] = {}
     for p in out:
         seen.setdefault(p.resolve(), None)
@@ -77,13 +101,13 @@ def expand_runs(patterns: Sequence[str | Path]) -> list[Path]:
 def read_run(run_dir: str | Path) -> RunCurve:
     """Read ``config.yaml`` and the evaluation rows of ``metrics.csv``."""
     run_dir = Path(run_dir)
-    cfg_path, metrics = run_dir / "config.yaml", run_dir / "metrics.csv"
-    for p in (cfg_path, metrics):
-        if not p.is_file():
-            raise FileNotFoundError(f"{str(p)!r} is missing: is {str(run_dir)!r} a run directory?")
+    cfg_path = run_dir / "config.yaml"
+    if not cfg_path.is_file():
+        raise FileNotFoundError(f"{str(cfg_path)!r} is missing: is {str(run_dir)!r} a run "
+                                "directory?")
     config = yaml.safe_load(cfg_path.read_text()) or {}
     eps, rets = [], []
-    with open(metrics, newline="") as f:
+    with open_metrics(run_dir) as f:
         for row in csv.DictReader(f):
             if row.get("eval_return"):
                 eps.append(int(row["episode"]))

@@ -67,6 +67,7 @@ from eval.plot import (
     domain_title,
     expand_runs,
     group_curves,
+    open_metrics,
     read_run,
     run_optimal,
     smooth,
@@ -179,7 +180,7 @@ def _final(curve: RunCurve, last: int) -> tuple[float, int]:
 
 
 def _last_episode(run_dir: Path) -> int:
-    with open(run_dir / "metrics.csv", newline="") as f:
+    with open_metrics(run_dir) as f:
         last = 0
         for row in csv.DictReader(f):
             last = int(row["episode"])

@@ -8,7 +8,7 @@ setting, the protocol's seeds). The command has two halves:
   the claims is swept (:func:`learners.sweep.sweep`, seed batches on the abstract
   backends) into ``--out DIR/<experiment>/seed_<s>``, ``--seeds-per-process`` seeds at a
   time; re-running continues (finished runs are skipped, cut ones resume from their
-  checkpoints). As each group of seeds finishes, its runs' ``metrics.csv``,
+  checkpoints). As each group of seeds finishes, its runs' ``metrics.csv`` (gzipped),
   ``config.yaml`` and ``optimal.json`` (never a checkpoint) are copied to
   ``--archive DIR/<experiment>/seed_<s>`` (default ``docs/results/paper/runs``), with
   the evaluations a claim needs of the final networks (``derived.json``: the Warehouse
@@ -33,6 +33,7 @@ decision). A claim with an experiment that has no finished run is *pending*.
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import platform
 import shutil
@@ -200,14 +201,16 @@ class Run:
 
 
 def read_archived(run_dir: Path) -> Run:
-    """An archived run directory (``metrics.csv``, ``config.yaml``, ``optimal.json``,
+    """An archived run directory (``metrics.csv.gz``, ``config.yaml``, ``optimal.json``,
     optionally ``derived.json``)."""
     import csv
 
     import yaml
+
+    from eval.plot import open_metrics
     config = yaml.safe_load((run_dir / "config.yaml").read_text())
     eps, car, res, wall = [], [], [], 0.0
-    with open(run_dir / "metrics.csv", newline="") as f:
+    with open_metrics(run_dir) as f:
         for row in csv.DictReader(f):
             wall = float(row["wall_time"])
             if row.get("eval_return"):
@@ -228,8 +231,8 @@ def read_archived(run_dir: Path) -> Run:
 def load_runs(archive: Path, name: str) -> list[Run]:
     """The finished runs of experiment ``name`` in ``archive`` (by seed)."""
     d = archive / name
-    runs = [read_archived(p.parent) for p in sorted(d.glob("seed_*/metrics.csv"))
-            if (p.parent / "config.yaml").is_file()]
+    runs = [read_archived(p) for p in sorted(d.glob("seed_*"))
+            if (p / "config.yaml").is_file() and (p / "metrics.csv.gz").is_file()]
     return sorted(runs, key=lambda r: r.seed)
 
 
@@ -241,23 +244,32 @@ def finished(run_dir: Path, episodes: int) -> bool:
 
 def archive_runs(exp: Experiment, out: Path, archive: Path) -> list[Path]:
     """Copy the finished runs of ``exp`` from ``out`` to ``archive`` (metrics, config,
-    optimum; never a checkpoint), first computing its derived evaluations; returns the
-    archived run directories that are new."""
+    optimum; never a checkpoint), first computing its derived evaluations (and the
+    optimum where the run's end-of-run output did not write it); returns the archived
+    run directories that are new."""
     new = []
     budget = exp.config().episodes
     for run_dir in sorted((out / exp.name).glob("seed_*")):
         if not finished(run_dir, budget):
             continue
         dest = archive / exp.name / run_dir.name
-        if (dest / "metrics.csv").is_file() and all(
+        if (dest / "metrics.csv.gz").is_file() and all(
                 k in _derived_of(dest) for k in exp.derived):
             continue
+        if not (run_dir / "optimal.json").is_file():   # its end-of-run output missing
+            from eval.optimal import write_optimal
+            write_optimal(Config.from_yaml(run_dir / "config.yaml"), run_dir)
         if exp.derived:
             _write_derived(run_dir, exp.derived)
         dest.mkdir(parents=True, exist_ok=True)
-        for name in ("metrics.csv", "config.yaml", "optimal.json", "derived.json"):
+        for name in ("config.yaml", "optimal.json", "derived.json"):
             if (run_dir / name).is_file():
                 shutil.copy2(run_dir / name, dest / name)
+        # metrics gzipped (a fifth of the size; eval.plot and macmujoco report read it);
+        # mtime 0 so that the same run archives to the same bytes
+        with open(run_dir / "metrics.csv", "rb") as f, open(dest / "metrics.csv.gz", "wb") as g, \
+                gzip.GzipFile(filename="metrics.csv", mode="wb", fileobj=g, mtime=0) as z:
+            shutil.copyfileobj(f, z)
         if not (dest / "machine.json").is_file():   # where it trained (archived at its end)
             (dest / "machine.json").write_text(json.dumps(machine()) + "\n")
         new.append(dest)
@@ -682,7 +694,7 @@ def _figures(archive: Path, names: Sequence[str], cdir: Path, full: bool) -> Non
     dirs = [archive / n for n in names]
     if full:
         report([str(d) for d in dirs], cdir / "report", absolute=False, reps=REPS)
-    curves = [read_run(p.parent) for d in dirs for p in sorted(d.glob("seed_*/metrics.csv"))]
+    curves = [read_run(p.parent) for d in dirs for p in sorted(d.glob("seed_*/metrics.csv.gz"))]
     by_task: dict[str, list[Any]] = {}
     for c in curves:
         g = c.config
@@ -702,7 +714,7 @@ def readme(rows: list[dict[str, Any]], machines: str) -> str:
         "# The paper's claims at the paper's protocol",
         "",
         "Generated by `python -m eval.reproduce --from-runs docs/results/paper/runs` from "
-        "the committed runs (`runs/<experiment>/seed_<s>/`: metrics.csv, config.yaml, "
+        "the committed runs (`runs/<experiment>/seed_<s>/`: metrics.csv.gz, config.yaml, "
         "optimal.json, derived.json; no checkpoints). Training: `python -m eval.reproduce "
         "--claims <ids> --launcher batch --seeds-per-process 10` (resumable; finished "
         "runs are copied here as they end). A run's final score is the mean of its last "

@@ -5,6 +5,7 @@ episodes of Box Pushing 4x4 (the protocol's settings otherwise)."""
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 from pathlib import Path
 
@@ -39,7 +40,15 @@ def test_train_archives_finished_runs_and_the_report_reads_them(tiny, tmp_path):
         f"{n}/seed_{s}" for n in names for s in (0, 1))
     for p in new:      # metrics, config, optimum; never a checkpoint
         assert sorted(f.name for f in p.iterdir()) == ["config.yaml", "machine.json",
-                                                        "metrics.csv", "optimal.json"]
+                                                        "metrics.csv.gz", "optimal.json"]
+    # a run whose end-of-run output did not write its optimum gets one when archived
+    import shutil
+    (out / names[0] / "seed_1" / "optimal.json").unlink()
+    shutil.rmtree(archive / names[0] / "seed_1")
+    assert rp.archive_runs(rp.EXPERIMENTS[names[0]], out, archive) == [
+        archive / names[0] / "seed_1"]
+    assert (archive / names[0] / "seed_1" / "optimal.json").read_text() == \
+        (archive / names[0] / "seed_0" / "optimal.json").read_text()
     # a second call trains nothing and archives nothing new
     assert rp.train([rp.CLAIMS["A"]], seeds=None, launcher="batch", workers=1,
                     seeds_per_process=2, out=out, archive=archive, experiments=names,
@@ -51,7 +60,8 @@ def test_train_archives_finished_runs_and_the_report_reads_them(tiny, tmp_path):
     opt = json.loads((archive / names[0] / "seed_0" / "optimal.json").read_text())["discounted"]
     last = []
     for s in (0, 1):
-        with open(archive / names[0] / f"seed_{s}" / "metrics.csv", newline="") as f:
+        with gzip.open(archive / names[0] / f"seed_{s}" / "metrics.csv.gz", "rt",
+                       newline="") as f:
             ev = [r for r in csv.DictReader(f) if r["eval_return"]]
         last.append((float(ev[-1]["eval_return_reset"]), float(ev[-1]["eval_return"])))
     assert v.numbers["reset_final_at_95"] == sum(r >= 0.95 * opt for r, _ in last)
