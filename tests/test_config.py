@@ -51,9 +51,17 @@ def test_presets_hold_the_authors_settings():
                  "capturetarget_dec"):
         p = Config.from_yaml(name)
         assert not p.bootstrap_truncation and p.replay_capacity == 100_000, name
+    # the one exception: the authors'-code learner, kept to explain the paper's figures
+    authors = Config.from_yaml("boxpushing_dec_authors")
+    assert (authors.trace_state, authors.replay_capacity, authors.mlp_sizes) == (
+        "reference", 47000, (32, 64))
+    assert authors.eval_reset_state and len(authors.authors_rules) == 4
+    assert authors.replace(trace_state="stored", authors_rules=(), eval_reset_state=False,
+                           replay_capacity=100_000, mlp_sizes=(32, 32)) == dec
     for name in preset_names():
         p = Config.from_yaml(name)
-        assert p.trace_state == "stored" and p.hysteresis_form == "scaled_td", name
+        assert p.trace_state == ("reference" if name == "boxpushing_dec_authors" else
+                                 "stored") and p.hysteresis_form == "scaled_td", name
         if p.algo.startswith("cen"):
             assert p.hysteresis_schedule == (1.0, 1.0), name
 
