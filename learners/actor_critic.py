@@ -525,7 +525,7 @@ class ActorCriticLearner(Learner):
             stats = self.update(episodes)
             self.updates += 1
         if self.episodes_seen % self.target_every == 0:
-            self.sync_target()
+            self.copy_target()
         return stats
 
     def update(self, episodes: list[OnPolicyEpisode]) -> dict[str, float]:
@@ -675,8 +675,13 @@ class ActorCriticLearner(Learner):
         lp = mixed_log_probs(logits, s["allowed"], s["eps"])
         return lp.gather(-1, s["act"].unsqueeze(-1)).squeeze(-1).masked_fill(~s["valid"], 0.0)
 
-    def sync_target(self) -> None:
+    def copy_target(self) -> None:
+        """The critic into its target (every ``target_update_episodes`` episodes)."""
         self.critic_target.load_state_dict(self.critic.state_dict())
+
+    def sync_target(self) -> None:
+        """Nothing: the trainer's tick-based sync (``target_update_every``) is the replay
+        learners'; the actor-critics copy their target by episodes (:meth:`copy_target`)."""
 
     # --------------------------------------------------- the abstract base API
     def squeeze(self, tb: Any) -> dict[str, Any]:

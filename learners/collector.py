@@ -62,7 +62,7 @@ import numpy as np
 import torch
 
 from learners.base import EnvSpec
-from learners.config import Config
+from learners.config import ACTOR_CRITIC_ALGOS, Config
 from learners.registry import make_learner
 from learners.run_env import make_env
 from macmujoco.envs.vector import SequentialVectorEnv
@@ -104,6 +104,9 @@ class CollectedEpisode:
     episode: int
     worker: int
     ticks: list[tuple] = field(default_factory=list)
+    #: the env's global state after the reset and after every tick (only for a learner
+    #: whose ``needs_state``: the state critics of :mod:`learners.actor_critic`)
+    states: list = field(default_factory=list)
 
 
 # ------------------------------------------------------------------ worker side
@@ -137,6 +140,11 @@ def run_jobs(vec: Any, actors: list[Any], jobs: Sequence[Job],
         actors[w].reset_episode()
         rngs[w] = np.random.default_rng(job.act_seed)
         job_of[w], cur[w] = job, CollectedEpisode(job.episode, worker)
+        keep_state(w)
+
+    def keep_state(w: int) -> None:   # the global state, for a learner that needs it
+        if getattr(actors[w], "needs_state", False):
+            cur[w].states.append(np.asarray(vec.envs[w].state()).copy())
 
     for w in range(W):
         if queue:
@@ -159,6 +167,7 @@ def run_jobs(vec: Any, actors: list[Any], jobs: Sequence[Job],
                 bool(step.truncations[w][agent0]), _slim(nxt_infos),
                 actor._acting_state() if actor.stores_state else None))
             obs[w], infos[w] = nxt, nxt_infos
+            keep_state(w)
             if step.done[w]:
                 send(ep)
                 cur[w] = job_of[w] = None
@@ -175,12 +184,16 @@ def record_collected(learner: Any, ep: CollectedEpisode,
         learner.record(obs, ran, r, next_obs, term, trunc, infos, hidden=hidden)
         if on_tick is not None:
             on_tick(r)
+    for state in ep.states:
+        learner.observe_state(state)
     learner.end_episode()
 
 
 def actor_config(cfg: Config, horizon: int) -> Config:
     """The config of a worker's acting learner: CPU, one torch thread, a one-episode
     replay (it records nothing)."""
+    if cfg.algo in ACTOR_CRITIC_ALGOS:   # no replay to size (and none may be asked)
+        return cfg.replace(device="cpu", torch_threads=1, init_from=None)
     return cfg.replace(device="cpu", torch_threads=1, replay_capacity=int(horizon),
                        init_from=None)
 

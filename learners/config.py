@@ -22,7 +22,19 @@ from typing import Any
 
 import yaml
 
-ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn")
+#: the on-policy macro-action actor-critics (NeurIPS 2022; ../shared/ACTOR_CRITIC.md):
+#: no replay, one update per ``train_freq`` fresh episodes (see learners.actor_critic).
+ACTOR_CRITIC_ALGOS = ("mac-iac", "mac-cac", "mac-naive-iacc", "mac-iaicc", "mac-iaisc",
+                      "mac-naive-iasc")
+ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn", *ACTOR_CRITIC_ALGOS)
+#: the replay learners' options, which an actor-critic refuses when set away from their
+#: defaults (it has no replay, no per-tick updates, no hysteresis, no gradient clipping).
+REPLAY_OPTIONS = ("batch_size", "trace_len", "trace_state", "burn_in", "replay_capacity",
+                  "train_every", "target_update_every", "hysteresis_start", "hysteresis_end",
+                  "hysteresis_form", "grad_clip")
+#: the actor-critics' own options, which the replay learners refuse away from their defaults.
+ACTOR_CRITIC_OPTIONS = ("train_freq", "critic_lr", "n_step", "target_update_episodes",
+                        "critic_rnn_hidden")
 BACKENDS = ("mujoco", "abstract")
 RNN_TYPES = ("lstm", "gru")
 #: where a training trace shorter than its episode starts its recurrent state
@@ -50,7 +62,8 @@ HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: the hysteresis ramp of each algorithm when the config leaves it out (None): the
 #: authors' 0.2 -> 0.4 for the decentralised learners, none (1.0) for Cen-DDRQN.
 DEFAULT_HYSTERESIS = {"dec-hddrqn": (0.2, 0.4), "dec-hdrqn": (0.2, 0.4),
-                      "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0)}
+                      "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0),
+                      **{a: (1.0, 1.0) for a in ACTOR_CRITIC_ALGOS}}
 #: the learner's torch device; "auto" = cuda where torch sees a GPU, else cpu.
 DEVICES = ("cpu", "cuda", "auto")
 #: how collector workers (``num_envs`` > 1) run: reproducible rounds, or as fast as they can.
@@ -125,6 +138,20 @@ class Config:
     #: gamma = 1 tasks whose observations do not show the time (Warehouse): bootstrapping
     #: there values the horizon as if the -1 per tick went on for ever.
     bootstrap_truncation: bool = True
+
+    # --- the actor-critics (ACTOR_CRITIC_ALGOS; the replay learners refuse these)
+    #: fresh training episodes per update (the authors' n_env); with num_envs K > 1 a
+    #: collection round (round_episodes, default K) must divide it.
+    train_freq: int = 1
+    #: the critic's Adam learning rate (the actor's is ``lr``).
+    critic_lr: float = 3e-3
+    #: macro-steps of the critic's return (0 or 1: the one-step target); near the episode
+    #: end it falls back to the Monte-Carlo return.
+    n_step: int = 1
+    #: training episodes between copies of the critic into its target.
+    target_update_episodes: int = 32
+    #: the critic's recurrent size; null = rnn_hidden.
+    critic_rnn_hidden: int | None = None
 
     # --- exploration and hysteresis (held for ``eps_hold_episodes`` episodes, then
     # linear over ``eps_decay_episodes`` episodes)
@@ -207,6 +234,7 @@ class Config:
             raise ValueError(f"burn_in={self.burn_in} needs a recurrent state to advance; "
                              "trace_state='memoryless' has none (use burn_in 0)")
         self._check_authors_rules()
+        self._check_actor_critic()
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
         if self.init_from is not None and not self.init_from.strip():
@@ -279,6 +307,39 @@ class Config:
             if self.burn_in:
                 raise ValueError(f"burn_in={self.burn_in} cannot be combined with authors_rules "
                                  "'next_state_from_zero' (both passes start from zero; use 0)")
+
+    def _check_actor_critic(self) -> None:
+        defaults = {f.name: f.default for f in fields(Config)}
+        if self.algo not in ACTOR_CRITIC_ALGOS:
+            asked = [n for n in ACTOR_CRITIC_OPTIONS if getattr(self, n) != defaults[n]]
+            if asked:
+                raise ValueError(f"{asked} are options of the actor-critics "
+                                 f"{list(ACTOR_CRITIC_ALGOS)}; algo={self.algo!r} does not take "
+                                 "them (leave them at their defaults)")
+            return
+        asked = {n: getattr(self, n) for n in REPLAY_OPTIONS if getattr(self, n) != defaults[n]}
+        if asked:
+            raise ValueError(f"algo={self.algo!r} is an on-policy actor-critic (no replay: each "
+                             f"update consumes train_freq fresh episodes); it takes no replay "
+                             f"option, got {asked} (leave them at their defaults)")
+        for name in ("train_freq", "target_update_episodes"):
+            _at_least(name, getattr(self, name), 1)
+        _at_least("n_step", self.n_step, 0)
+        if self.critic_rnn_hidden is not None:
+            _at_least("critic_rnn_hidden", self.critic_rnn_hidden, 1)
+        if not self.critic_lr > 0.0:
+            raise ValueError(f"critic_lr={self.critic_lr!r} must be > 0")
+        if self.num_envs > 1:
+            if self.collect_mode != "sync":
+                raise ValueError(f"algo={self.algo!r} is on-policy: collect_mode='async' would "
+                                 "mix episodes of older weights into an update; use 'sync'")
+            rnd = self.round_episodes or self.num_envs
+            if self.train_freq % rnd:
+                raise ValueError(
+                    f"algo={self.algo!r} is on-policy: a collection round of {rnd} episodes "
+                    f"(round_episodes, default num_envs={self.num_envs}) must divide "
+                    f"train_freq={self.train_freq}, so that every update falls at a round's "
+                    "end and consumes only episodes of the weights it updates")
 
     # ------------------------------------------------------------- derived
     @property

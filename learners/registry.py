@@ -1,8 +1,9 @@
 """The learners by name: ``cfg.algo`` -> the algorithm's class (:func:`make_learner`).
 
 It stands above the algorithms (:mod:`learners.dec_hddrqn`, :mod:`learners.cen_ddrqn`,
-:mod:`learners.dec_hdrqn`), which stand above their shared base (:mod:`learners.base`),
-so that the base never imports what is built on it.
+:mod:`learners.dec_hdrqn`, the actor-critics ``learners.mac_*`` over
+:mod:`learners.actor_critic`), which stand above their shared base
+(:mod:`learners.base`), so that the base never imports what is built on it.
 """
 
 from __future__ import annotations
@@ -14,6 +15,10 @@ from learners.base import EnvSpec, Learner
 from learners.cen_ddrqn import CenDDRQN
 from learners.dec_hddrqn import DecHDDRQN
 from learners.dec_hdrqn import DecHDRQN
+from learners.mac_cac import MacCAC
+from learners.mac_iac import MacIAC, MacIAISC
+from learners.mac_iaicc import MacIAICC
+from learners.mac_naive_iacc import MacNaiveIACC, MacNaiveIASC
 
 #: ``cfg.algo`` -> ``(cfg, spec) -> Learner``
 LEARNERS: dict[str, Callable[[Any, EnvSpec], Learner]] = {
@@ -21,12 +26,21 @@ LEARNERS: dict[str, Callable[[Any, EnvSpec], Learner]] = {
     "cen-ddrqn": lambda cfg, spec: CenDDRQN(cfg, spec, target="conditional"),
     "cen-ddrqn-uncond": lambda cfg, spec: CenDDRQN(cfg, spec, target="unconditional"),
     "dec-hdrqn": DecHDRQN,
+    # the on-policy macro-action actor-critics (learners.actor_critic)
+    "mac-iac": MacIAC,
+    "mac-cac": MacCAC,
+    "mac-naive-iacc": MacNaiveIACC,
+    "mac-iaicc": MacIAICC,
+    "mac-iaisc": MacIAISC,
+    "mac-naive-iasc": MacNaiveIASC,
 }
 
 
 def make_learner(cfg: Any, spec: EnvSpec) -> Learner:
     """The learner named by ``cfg.algo``: ``"dec-hddrqn"``, ``"cen-ddrqn"`` (conditional
-    target, eq. 6), ``"cen-ddrqn-uncond"`` (eq. 5) or ``"dec-hdrqn"`` (primitive actions)."""
+    target, eq. 6), ``"cen-ddrqn-uncond"`` (eq. 5), ``"dec-hdrqn"`` (primitive actions),
+    or an actor-critic: ``"mac-iac"``, ``"mac-cac"``, ``"mac-naive-iacc"``, ``"mac-iaicc"``,
+    ``"mac-iaisc"``, ``"mac-naive-iasc"``."""
     if cfg.algo not in LEARNERS:
         raise ValueError(f"algo={cfg.algo!r} is not allowed; choose one of {sorted(LEARNERS)}")
     return LEARNERS[cfg.algo](cfg, spec)

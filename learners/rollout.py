@@ -95,6 +95,12 @@ def recorded_episode(learner: Any, env: Any, seed: int, epsilon: float, *,
         if on_tick is not None:
             on_tick(r)
 
-    result = run_episode(env, ExploringPolicy(learner, epsilon), seed, on_transition=record)
+    # a learner whose critic reads the global state (learners.actor_critic) gets
+    # ``env.state()`` after the reset and after every tick
+    observe = getattr(learner, "observe_state", None) if getattr(learner, "needs_state", False) \
+        else None
+    on_step = None if observe is None else (lambda _result, _infos: observe(env.state()))
+    result = run_episode(env, ExploringPolicy(learner, epsilon), seed, on_transition=record,
+                         on_step=on_step)
     learner.end_episode()
     return result

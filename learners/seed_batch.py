@@ -88,7 +88,7 @@ from learners.base import (
 from learners.batched_nets import StackedNets
 from learners.cen_ddrqn import conditional_allowed
 from learners.collector import INFO_KEYS
-from learners.config import Config
+from learners.config import ACTOR_CRITIC_ALGOS, Config
 from learners.replay import TickBatch
 from learners.rollout import COLLECT_STREAM, EVAL_STREAM, TRAIN_STREAM, derive_seed
 from learners.train import METRIC_COLUMNS, Trainer, _fmt, exploration
@@ -127,6 +127,10 @@ def check_batch(cfgs: Sequence[Config]) -> None:
             raise ValueError(f"the runs of a batch may differ only in their seed; seed "
                              f"{c.seed} differs in {diff}")
     c = cfgs[0]
+    if c.algo in ACTOR_CRITIC_ALGOS:
+        raise ValueError(f"algo={c.algo!r} cannot be seed-batched: a batch runs the replay "
+                         "learners' stacked networks and updates; train its seeds with the "
+                         "process launchers (sweep --workers, ray, slurm)")
     bad = []
     if c.collect_mode != "sync":
         bad.append("collect_mode")

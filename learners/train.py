@@ -17,6 +17,9 @@ Loop (ticks are decision steps, counted over the whole run):
   acts with ``epsilon(e)`` and records every tick into the learner;
 * every ``train_every`` ticks one ``train_step(hysteresis(e))``; every
   ``target_update_every`` ticks ``sync_target()``;
+* after every training episode ``episode_update()`` where the learner has one: the
+  on-policy actor-critics (:mod:`learners.actor_critic`) update there, on their last
+  ``train_freq`` episodes, and do nothing per tick;
 * epsilon and the hysteretic factor are linear in the episode index from their
   ``*_start`` to ``*_end`` values over ``eps_decay_episodes`` episodes;
 * after every ``eval_every``-th episode, ``eval_episodes`` greedy episodes on a separate
@@ -352,6 +355,16 @@ class Trainer:
         if self.ticks % cfg.target_update_every == 0:
             learner.sync_target()
 
+    def _episode_update(self, losses: list[float]) -> None:
+        """The update an on-policy learner owes at a training episode's end
+        (``episode_update()``, the actor-critics of :mod:`learners.actor_critic`); the
+        replay learners have none and nothing happens."""
+        update = getattr(self.learner, "episode_update", None)
+        out = update() if update is not None else None
+        if out is not None:
+            self.updates += 1
+            losses.append(float(out["loss"]))
+
     # -------------------------------------------------------------- episodes
     def _train_episode(self, e: int, eps: float, hyst: float) -> tuple[float, int, float | None]:
         cfg, learner = self.cfg, self.learner
@@ -367,6 +380,7 @@ class Trainer:
 
         result = recorded_episode(learner, self.env, derive_seed(cfg.seed, TRAIN_STREAM, e),
                                   eps, on_tick=train_tick)
+        self._episode_update(losses)
         loss = float(np.mean(losses)) if losses else None
         return ret["sum"], result.ticks, loss
 
@@ -384,6 +398,7 @@ class Trainer:
             self._tick(hyst, losses)
 
         record_collected(self.learner, ep, on_tick=tick)
+        self._episode_update(losses)
         loss = float(np.mean(losses)) if losses else None
         return ret["sum"], len(ep.ticks), loss
 
