@@ -26,7 +26,10 @@ import yaml
 #: no replay, one update per ``train_freq`` fresh episodes (see learners.actor_critic).
 ACTOR_CRITIC_ALGOS = ("mac-iac", "mac-cac", "mac-naive-iacc", "mac-iaicc", "mac-iaisc",
                       "mac-naive-iasc")
-ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn", *ACTOR_CRITIC_ALGOS)
+#: decentralised Q-nets trained with a centralised Q-net's targets (ICRA 2020).
+MACDEC_ALGOS = ("macdec-ddrqn", "parallel-macdec-ddrqn")
+ALGOS = ("dec-hddrqn", "cen-ddrqn", "cen-ddrqn-uncond", "dec-hdrqn", *ACTOR_CRITIC_ALGOS,
+         *MACDEC_ALGOS)
 #: the replay learners' options, which an actor-critic refuses when set away from their
 #: defaults (it has no replay, no per-tick updates, no hysteresis, no gradient clipping).
 REPLAY_OPTIONS = ("batch_size", "trace_len", "trace_state", "burn_in", "replay_capacity",
@@ -63,7 +66,7 @@ HYSTERESIS_FORMS = ("scaled_td", "weighted_loss")
 #: authors' 0.2 -> 0.4 for the decentralised learners, none (1.0) for Cen-DDRQN.
 DEFAULT_HYSTERESIS = {"dec-hddrqn": (0.2, 0.4), "dec-hdrqn": (0.2, 0.4),
                       "cen-ddrqn": (1.0, 1.0), "cen-ddrqn-uncond": (1.0, 1.0),
-                      **{a: (1.0, 1.0) for a in ACTOR_CRITIC_ALGOS}}
+                      **{a: (1.0, 1.0) for a in ACTOR_CRITIC_ALGOS + MACDEC_ALGOS}}
 #: the learner's torch device; "auto" = cuda where torch sees a GPU, else cpu.
 DEVICES = ("cpu", "cuda", "auto")
 #: how collector workers (``num_envs`` > 1) run: reproducible rounds, or as fast as they can.
@@ -153,6 +156,13 @@ class Config:
     #: the critic's recurrent size; null = rnn_hidden.
     critic_rnn_hidden: int | None = None
 
+    # --- MacDec-DDRQN (MACDEC_ALGOS; the other learners refuse these)
+    #: the centralised Q-net's recurrent size; null = rnn_hidden (ICRA: 64 beside 32).
+    cen_rnn_hidden: int | None = None
+    #: explore with the centralised Q's conditional argmax (else decentralised
+    #: epsilon-greedy); the parallel variant explores both ways, one buffer each.
+    cen_explore: bool = True
+
     # --- exploration and hysteresis (held for ``eps_hold_episodes`` episodes, then
     # linear over ``eps_decay_episodes`` episodes)
     eps_start: float = 1.0
@@ -235,6 +245,7 @@ class Config:
                              "trace_state='memoryless' has none (use burn_in 0)")
         self._check_authors_rules()
         self._check_actor_critic()
+        self._check_macdec()
         if self.video_backend is not None:
             _choice("video_backend", self.video_backend, BACKENDS)
         if self.init_from is not None and not self.init_from.strip():
@@ -307,6 +318,22 @@ class Config:
             if self.burn_in:
                 raise ValueError(f"burn_in={self.burn_in} cannot be combined with authors_rules "
                                  "'next_state_from_zero' (both passes start from zero; use 0)")
+
+    def _check_macdec(self) -> None:
+        defaults = {f.name: f.default for f in fields(Config)}
+        if self.algo not in MACDEC_ALGOS:
+            asked = [n for n in ("cen_rnn_hidden", "cen_explore")
+                     if getattr(self, n) != defaults[n]]
+            if asked:
+                raise ValueError(f"{asked} are options of {list(MACDEC_ALGOS)}; "
+                                 f"algo={self.algo!r} does not take them")
+            return
+        if self.cen_rnn_hidden is not None:
+            _at_least("cen_rnn_hidden", self.cen_rnn_hidden, 1)
+        if self.algo == "parallel-macdec-ddrqn" and self.num_envs != 1:
+            raise ValueError(f"algo='parallel-macdec-ddrqn' alternates its training episodes "
+                             f"between its two buffers, which a collector worker cannot "
+                             f"know: it runs in-process (num_envs=1, got {self.num_envs})")
 
     def _check_actor_critic(self) -> None:
         defaults = {f.name: f.default for f in fields(Config)}

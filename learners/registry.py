@@ -19,6 +19,7 @@ from learners.mac_cac import MacCAC
 from learners.mac_iac import MacIAC, MacIAISC
 from learners.mac_iaicc import MacIAICC
 from learners.mac_naive_iacc import MacNaiveIACC, MacNaiveIASC
+from learners.macdec_ddrqn import MacDecDDRQN, ParallelMacDecDDRQN
 
 #: ``cfg.algo`` -> ``(cfg, spec) -> Learner``
 LEARNERS: dict[str, Callable[[Any, EnvSpec], Learner]] = {
@@ -33,6 +34,9 @@ LEARNERS: dict[str, Callable[[Any, EnvSpec], Learner]] = {
     "mac-iaicc": MacIAICC,
     "mac-iaisc": MacIAISC,
     "mac-naive-iasc": MacNaiveIASC,
+    # decentralised Q-nets with a centralised Q-net's targets (learners.macdec_ddrqn)
+    "macdec-ddrqn": MacDecDDRQN,
+    "parallel-macdec-ddrqn": ParallelMacDecDDRQN,
 }
 
 
@@ -40,7 +44,8 @@ def make_learner(cfg: Any, spec: EnvSpec) -> Learner:
     """The learner named by ``cfg.algo``: ``"dec-hddrqn"``, ``"cen-ddrqn"`` (conditional
     target, eq. 6), ``"cen-ddrqn-uncond"`` (eq. 5), ``"dec-hdrqn"`` (primitive actions),
     or an actor-critic: ``"mac-iac"``, ``"mac-cac"``, ``"mac-naive-iacc"``, ``"mac-iaicc"``,
-    ``"mac-iaisc"``, ``"mac-naive-iasc"``."""
+    ``"mac-iaisc"``, ``"mac-naive-iasc"``; or ``"macdec-ddrqn"``,
+    ``"parallel-macdec-ddrqn"``."""
     if cfg.algo not in LEARNERS:
         raise ValueError(f"algo={cfg.algo!r} is not allowed; choose one of {sorted(LEARNERS)}")
     return LEARNERS[cfg.algo](cfg, spec)
