@@ -48,9 +48,11 @@ from typing import Any
 import numpy as np
 import torch
 
+from learners.actor_critic import MAX_JOINT_ACTIONS
 from learners.base import EnvSpec, Learner, masked_argmax, unroll
 from learners.cen_ddrqn import CenDDRQN
 from learners.dec_hddrqn import DecHDDRQN
+from learners.mac_cac import joint_action_count
 from learners.replay import _rng_state, _set_rng_state
 
 
@@ -63,6 +65,11 @@ class MacDecDDRQN(Learner):
         if spec.action_kind != "macro":
             raise ValueError(f"algo={cfg.algo!r} learns over macro-actions; the env's action "
                              f"kind is {spec.action_kind!r}")
+        J = joint_action_count(spec.n_actions)
+        if J > MAX_JOINT_ACTIONS:
+            raise ValueError(f"algo={cfg.algo!r} needs a centralised Q-net over "
+                             f"prod{list(spec.n_actions)} = {J} joint macro-actions, more "
+                             f"than the {MAX_JOINT_ACTIONS} allowed")
         self.cfg, self.spec = cfg, spec
         self.dec = DecHDDRQN(cfg, spec)
         cen_cfg = cfg.replace(rnn_hidden=int(cfg.cen_rnn_hidden or cfg.rnn_hidden),

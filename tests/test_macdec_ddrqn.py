@@ -128,6 +128,17 @@ def test_parallel_variant_fills_two_buffers_and_trains_each_net_on_its_own(tmp_p
         Config(algo="parallel-macdec-ddrqn", num_envs=2)
 
 
+def test_bad_input_names_the_problem():
+    big = EnvSpec(agents=("a", "b", "c"), obs_dims=(2, 2, 2), n_actions=(50, 40, 30),
+                  state_dim=3, action_kind="macro", horizon=10)
+    with pytest.raises(ValueError, match="60000 joint macro-actions"):
+        MacDecDDRQN(cfg(), big)
+    prim = EnvSpec(agents=("a",), obs_dims=(2,), n_actions=(2,), state_dim=3,
+                   action_kind="primitive", horizon=10)
+    with pytest.raises(ValueError, match="action kind is 'primitive'"):
+        MacDecDDRQN(cfg(), prim)
+
+
 def test_macdec_options_are_refused_by_the_other_learners():
     with pytest.raises(ValueError, match="cen_rnn_hidden"):
         Config(algo="dec-hddrqn", cen_rnn_hidden=64)
