@@ -195,3 +195,15 @@ def test_beats_the_uniform_policy_on_a_small_box_pushing(algo, tmp_path):
         if trained > uniform + 1.0:
             break
     assert trained > uniform + 1.0, f"(seed, trained, uniform): {tried}"
+
+
+def test_presets_hold_the_icra_settings():
+    bp, wh = Config.from_yaml("boxpushing_macdec"), Config.from_yaml("warehouse_macdec")
+    assert (bp.horizon, bp.batch_size, bp.trace_len, bp.rnn_hidden, bp.cen_rnn_hidden,
+            bp.train_every, bp.episodes, bp.replay_capacity, bp.lr, bp.gamma,
+            bp.eps_decay_episodes, bp.eps_end) == \
+        (100, 128, 15, 32, 64, 15, 15000, 80000, 1e-3, 0.98, 4000, 0.1)
+    assert (wh.horizon, wh.batch_size, wh.trace_len, wh.rnn_hidden, wh.cen_rnn_hidden,
+            wh.train_every, wh.episodes, wh.replay_capacity, wh.lr, wh.gamma,
+            wh.eps_decay_episodes) == (150, 16, 0, 64, 64, 30, 40000, 150000, 6e-4, 1.0, 6000)
+    assert bp.rnn_type == wh.rnn_type == "gru" and bp.cen_explore and wh.cen_explore
