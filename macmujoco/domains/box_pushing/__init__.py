@@ -32,7 +32,9 @@ DOMAIN = DomainSpec(
     ),
     bench="eval.bench.box_pushing_speed:measure",
     presets={"dec-hddrqn": "boxpushing_dec", "dec-hdrqn": "boxpushing_primitive",
-             "cen-ddrqn": "boxpushing_cen", "cen-ddrqn-uncond": "boxpushing_cen"},
+             "cen-ddrqn": "boxpushing_cen", "cen-ddrqn-uncond": "boxpushing_cen",
+             "macdec-ddrqn": "boxpushing_macdec",
+             "parallel-macdec-ddrqn": "boxpushing_macdec"},
     test_options={"abstract": {"grid_size": 6, "horizon": 40},
                   "mujoco": {"grid_size": 4, "horizon": 6}},
 )

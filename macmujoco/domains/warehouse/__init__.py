@@ -29,7 +29,8 @@ DOMAIN = DomainSpec(
     speed_cases=(("WarehouseToolDelivery-v0", {}),),
     bench="eval.bench.warehouse_speed:bench",
     presets={"dec-hddrqn": "warehouse_dec", "cen-ddrqn": "warehouse_cen",
-             "cen-ddrqn-uncond": "warehouse_cen"},
+             "cen-ddrqn-uncond": "warehouse_cen", "macdec-ddrqn": "warehouse_macdec",
+             "parallel-macdec-ddrqn": "warehouse_macdec"},
     test_options={"abstract": {"horizon": 60}, "mujoco": {"horizon": 6}},
 )
 
