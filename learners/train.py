@@ -26,7 +26,9 @@ Loop (ticks are decision steps, counted over the whole run):
   env (seeds ``derive_seed(seed, 1, e, k)``) give ``eval_return``, the mean discounted
   return ``sum_t gamma^t r_t`` (the paper's measure). ``train_return`` is the discounted
   return of the training episode itself. With ``eval_reset_state`` the same episodes are
-  also played with the recurrent state reset at every decision (``eval_return_reset``);
+  also played with the recurrent state reset at every decision (``eval_return_reset``).
+  An actor-critic samples its policy there (the authors' evaluation) and also plays
+  the same episodes greedily, its most probable macro-action (``eval_return_greedy``);
 * after every ``checkpoint_every``-th episode, and when ``checkpoint_minutes`` of wall
   time have passed since the last one (the first after at most
   :data:`FIRST_CHECKPOINT_MINUTES`), and at the end, a checkpoint holds the learner's
@@ -79,7 +81,7 @@ from learners.collector import (
     Job,
     record_collected,
 )
-from learners.config import Config
+from learners.config import ACTOR_CRITIC_ALGOS, Config
 from learners.registry import make_learner
 from learners.rollout import (
     COLLECT_STREAM,
@@ -98,10 +100,18 @@ METRIC_COLUMNS = ("episode", "ticks", "episode_ticks", "train_return", "eval_ret
 RESET_EVAL_COLUMN = "eval_return_reset"
 
 
+#: the column an actor-critic's run adds last: the same evaluation with the most probable
+#: macro-action at every decision (``eval_return`` samples the policy, as the authors
+#: evaluate).
+GREEDY_EVAL_COLUMN = "eval_return_greedy"
+
+
 def metric_columns(cfg: Config) -> tuple[str, ...]:
     """The columns of a run's ``metrics.csv``: :data:`METRIC_COLUMNS`, then
-    :data:`RESET_EVAL_COLUMN` where ``cfg.eval_reset_state``."""
-    return METRIC_COLUMNS + ((RESET_EVAL_COLUMN,) if cfg.eval_reset_state else ())
+    :data:`RESET_EVAL_COLUMN` where ``cfg.eval_reset_state``, then
+    :data:`GREEDY_EVAL_COLUMN` for an actor-critic."""
+    return METRIC_COLUMNS + ((RESET_EVAL_COLUMN,) if cfg.eval_reset_state else ()) + \
+        ((GREEDY_EVAL_COLUMN,) if cfg.algo in ACTOR_CRITIC_ALGOS else ())
 #: config fields that may differ when resuming (they do not change the trajectory).
 RESUMABLE_CHANGES = ("episodes", "checkpoint_every", "checkpoint_minutes", "video_backend")
 #: minutes to the first wall-time checkpoint of a ``train()`` call at most (then every
@@ -402,11 +412,13 @@ class Trainer:
         loss = float(np.mean(losses)) if losses else None
         return ret["sum"], len(ep.ticks), loss
 
-    def evaluate(self, e: int, *, reset_state: bool = False) -> float:
+    def evaluate(self, e: int, *, reset_state: bool = False, greedy: bool = False) -> float:
         """Mean discounted greedy return over ``eval_episodes`` episodes (after episode e);
-        ``reset_state``: every decision from the zero state."""
+        ``reset_state``: every decision from the zero state; ``greedy``: an actor-critic
+        takes its most probable macro-action (else it samples its policy)."""
         cfg = self.cfg
-        with self.learner.reset_each_decision() if reset_state else contextlib.nullcontext():
+        with self.learner.reset_each_decision() if reset_state else contextlib.nullcontext(), \
+                self.learner.greedy_actions() if greedy else contextlib.nullcontext():
             vals = [greedy_episode(self.learner, self.eval_env,
                                    derive_seed(cfg.seed, EVAL_STREAM, e, k)).discounted(cfg.gamma)
                     for k in range(cfg.eval_episodes)]
@@ -436,26 +448,31 @@ class Trainer:
                    desc=f"{cfg.algo} {cfg.env}")
         csv_file = open(self.run_dir / "metrics.csv", "a", newline="")
         out = csv.writer(csv_file)
+        columns = metric_columns(cfg)
 
         def log(e: int, eps: float, hyst: float, train_ret: float, n: int,
                 loss: float | None, t0: float) -> None:
             """Evaluate (when due) and write the metrics row of finished episode e."""
-            eval_ret = reset_ret = None
+            eval_ret = reset_ret = greedy_ret = None
             if self.episode % cfg.eval_every == 0:
                 eval_ret = self.evaluate(e)
                 self.last_eval = eval_ret
                 if cfg.eval_reset_state:
                     reset_ret = self.evaluate(e, reset_state=True)
+                if GREEDY_EVAL_COLUMN in columns:
+                    greedy_ret = self.evaluate(e, greedy=True)
             self.wall_time += time.perf_counter() - t0
             row = [self.episode, self.ticks, n, train_ret, eval_ret, eps, hyst, loss,
                    self.updates, round(self.wall_time, 3)]
             if cfg.eval_reset_state:
                 row.append(reset_ret)
+            if GREEDY_EVAL_COLUMN in columns:
+                row.append(greedy_ret)
             self.rows.append(row)
             out.writerow([_fmt(v) for v in row])
             csv_file.flush()
             if writer is not None:
-                self._log_tb(writer, row)
+                self._log_tb(writer, row, columns)
             bar.update(1)
             if eval_ret is not None:
                 bar.set_postfix(eval=f"{eval_ret:.2f}", eps=f"{eps:.2f}", refresh=False)
@@ -604,8 +621,10 @@ class Trainer:
         return False
 
     @staticmethod
-    def _log_tb(writer: Any, row: list[Any]) -> None:
-        r = dict(zip(METRIC_COLUMNS, row))
+    def _log_tb(writer: Any, row: list[Any], columns: tuple[str, ...] | None = None) -> None:
+        """One metrics row into TensorBoard (``columns``: the row's, default
+        :data:`METRIC_COLUMNS` then the reset-state evaluation)."""
+        r = dict(zip(columns or METRIC_COLUMNS, row))
         step = r["episode"]
         writer.add_scalar("train/return", r["train_return"], step)
         writer.add_scalar("train/epsilon", r["epsilon"], step)
@@ -615,5 +634,11 @@ class Trainer:
             writer.add_scalar("train/loss", r["loss"], step)
         if r["eval_return"] is not None:
             writer.add_scalar("eval/return", r["eval_return"], step)
-        if len(row) > len(METRIC_COLUMNS) and row[len(METRIC_COLUMNS)] is not None:
-            writer.add_scalar("eval/return_reset", row[len(METRIC_COLUMNS)], step)
+        if columns is None:
+            if len(row) > len(METRIC_COLUMNS) and row[len(METRIC_COLUMNS)] is not None:
+                writer.add_scalar("eval/return_reset", row[len(METRIC_COLUMNS)], step)
+            return
+        for name, tag in ((RESET_EVAL_COLUMN, "eval/return_reset"),
+                          (GREEDY_EVAL_COLUMN, "eval/return_greedy")):
+            if r.get(name) is not None:
+                writer.add_scalar(tag, r[name], step)

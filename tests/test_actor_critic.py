@@ -417,6 +417,9 @@ def test_train_eval_resume_through_the_cli(tmp_path):
                  "--no-plot"]) == 0
     rows = metrics(run)
     assert len(rows) == 6 and rows[-1]["updates"] == "3"
+    # the sampled policy's evaluation (the authors') and the greedy one, both recorded
+    assert all((r["eval_return"] != "") == (r["eval_return_greedy"] != "") for r in rows)
+    assert rows[1]["eval_return_greedy"] != "" and rows[0]["eval_return_greedy"] == ""
     assert main(["eval", str(run), "--episodes", "2"]) == 0
 
 
