@@ -472,3 +472,18 @@ def test_each_actor_critic_beats_the_uniform_policy_on_a_small_box_pushing(algo,
         if trained > uniform + 1.0:
             break
     assert trained > uniform + 1.0, f"(seed, trained, uniform): {tried}"
+
+
+def test_warehouse_presets_start_from_the_authors_map_a_settings():
+    from learners.config import preset_names
+    want = {"warehouse_mac_iac": ("mac-iac", 3e-4, 3e-3, 5, 0.05, 32, 32),
+            "warehouse_mac_cac": ("mac-cac", 3e-4, 3e-3, 5, 0.05, 64, 64),
+            "warehouse_mac_naive_iacc": ("mac-naive-iacc", 3e-4, 3e-3, 3, 0.01, 32, 64),
+            "warehouse_mac_iaicc": ("mac-iaicc", 5e-4, 5e-4, 5, 0.05, 32, 64)}
+    assert set(want) <= set(preset_names())
+    for name, values in want.items():
+        c = Config.from_yaml(name)
+        assert (c.algo, c.lr, c.critic_lr, c.n_step, c.eps_end, c.rnn_hidden,
+                c.critic_rnn_hidden) == values, name
+        assert (c.train_freq, c.target_update_episodes, c.gamma, c.eps_decay_episodes,
+                c.rnn_type, c.eval_every, c.eval_episodes) == (4, 32, 1.0, 10000, "gru", 100, 10)

@@ -30,7 +30,9 @@ DOMAIN = DomainSpec(
     bench="eval.bench.warehouse_speed:bench",
     presets={"dec-hddrqn": "warehouse_dec", "cen-ddrqn": "warehouse_cen",
              "cen-ddrqn-uncond": "warehouse_cen", "macdec-ddrqn": "warehouse_macdec",
-             "parallel-macdec-ddrqn": "warehouse_macdec"},
+             "parallel-macdec-ddrqn": "warehouse_macdec", "mac-iac": "warehouse_mac_iac",
+             "mac-cac": "warehouse_mac_cac", "mac-naive-iacc": "warehouse_mac_naive_iacc",
+             "mac-iaicc": "warehouse_mac_iaicc"},
     test_options={"abstract": {"horizon": 60}, "mujoco": {"horizon": 6}},
 )
 

@@ -1,0 +1,34 @@
+# Naive Mac-IACC on this paper's single-room Warehouse Tool Delivery: a documented starting
+# point, not an authors' setting (none exists for this map). Taken from the authors'
+# NeurIPS 2022 run scripts for their two-human warehouse map A (ACTOR_CRITIC.md): actor /
+# critic learning rates 0.0003 / 0.003, 4 episodes per update (their 4 environments;
+# num_envs 1, 2 or 4 divide it), target critic copied every 32 episodes, 3-step
+# returns, epsilon 1.0 -> 0.01 over 10k episodes, gamma 1, GRUs of 32 (actor) and
+# 64 (critic) after 32-neuron MLPs. Episodes (40k) and horizon (150) as the ICRA
+# single-room runs; the horizon ends the gamma-1 task (bootstrap_truncation false, as
+# warehouse_cen). Evaluation as the authors': 10 episodes every 100, the policy sampled
+# (eval_return) and greedy (eval_return_greedy).
+env: WarehouseToolDelivery-v0
+backend: abstract
+grid_size: null
+horizon: 150
+algo: mac-naive-iacc
+episodes: 40000
+gamma: 1.0
+bootstrap_truncation: false
+lr: 0.0003
+critic_lr: 0.003
+train_freq: 4
+n_step: 3
+target_update_episodes: 32
+eps_start: 1.0
+eps_end: 0.01
+eps_decay_episodes: 10000
+mlp_sizes: [32, 32]
+rnn_type: gru
+rnn_hidden: 32
+critic_rnn_hidden: 64
+head_size: 32
+eval_every: 100
+eval_episodes: 10
+checkpoint_every: 1000
