@@ -340,7 +340,7 @@ def summary(runs: list[Run], reset: bool = False) -> dict[str, Any]:
         "held": [h for h in held if h is not None],
         "held_median": float(np.median([h for h in held if h is not None]))
         if reached else None,
-        "wall_time_s": float(np.sum([r.wall_time for r in runs])),
+        "wall_time_s": float(np.median([r.wall_time for r in runs])),
     }
 
 
@@ -736,11 +736,12 @@ def readme(rows: list[dict[str, Any]], machines: str) -> str:
               "the scripted optimum); how many seeds ever reach 95% of the optimum and the "
               "median episode of the first time; of the evaluations after that first time, "
               "the median fraction at 95% (*held*); for the authors'-code runs the same "
-              "with the state reset at every decision. Wall time: the sum over seeds of "
-              "each run's training time (a seed batch shares one process).", "",
+              "with the state reset at every decision. Wall time: the median over seeds of "
+              "a run's training time; the runs of a seed batch share one process, so that "
+              "is the batch's time, for all its seeds.", "",
               "| experiment | learner | config | seeds run (protocol) | episodes | final IQM | "
               "normalised IQM | at 95% (median first episode) | held | reset state: final "
-              "IQM, at 95%, held | wall time (s) | protocol cut |",
+              "IQM, at 95%, held | wall time (s, per run) | protocol cut |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     seen: set[str] = set()
     for r in rows:
