@@ -81,7 +81,14 @@ import numpy as np
 import torch
 from torch import nn
 
-from learners.base import ADAM_KW, EnvSpec, Learner, action_mask, resolve_device
+from learners.base import (
+    ADAM_KW,
+    EnvSpec,
+    Learner,
+    action_mask,
+    actions_that_ran,
+    resolve_device,
+)
 from learners.networks import AgentQNets, RecurrentQNet
 from learners.replay import _rng_state, _set_rng_state
 
@@ -455,11 +462,7 @@ class ActorCriticLearner(Learner):
         """Store one tick of the current episode (``hidden`` is ignored: nothing is
         replayed, every update runs whole episodes from the zero state)."""
         agents = self.spec.agents
-        ran = np.array([int(next_infos[a]["cur_mac"]) for a in agents], np.int64)
-        sent = np.array([int(actions[a]) for a in agents], np.int64)
-        if not np.array_equal(ran, sent):
-            raise ValueError(f"record(actions={dict(zip(agents, sent.tolist()))}) must be what "
-                             f"ran this tick, next_infos cur_mac={dict(zip(agents, ran.tolist()))}")
+        ran = actions_that_ran(agents, actions, next_infos)
         t = self._ticks
         if not t["obs"]:
             t["obs"].append(self._obs_matrix(obs))

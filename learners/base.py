@@ -245,11 +245,7 @@ class Learner(abc.ABC):
         episode not terminated is bootstrapped at its end, unless the config's
         ``bootstrap_truncation`` is False, which stores a truncation as a termination."""
         agents = self.spec.agents
-        ran = np.array([int(next_infos[a]["cur_mac"]) for a in agents], np.int64)
-        sent = np.array([int(actions[a]) for a in agents], np.int64)
-        if not np.array_equal(ran, sent):
-            raise ValueError(f"record(actions={dict(zip(agents, sent.tolist()))}) must be what "
-                             f"ran this tick, next_infos cur_mac={dict(zip(agents, ran.tolist()))}")
+        ran = actions_that_ran(agents, actions, next_infos)
         self.replay.add(
             obs=np.concatenate([np.asarray(obs[a], np.float32).ravel() for a in agents]),
             act=ran, reward=float(_first(reward)),
@@ -540,6 +536,19 @@ def each_step_from_zero(net: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
     from the zero state (the ``"memoryless"`` rule): the B * T steps as sequences of one."""
     q = net(x.flatten(-3, -2).unsqueeze(-2))[0]
     return q.reshape(*x.shape[:-1], q.shape[-1])
+
+
+def actions_that_ran(agents: tuple[str, ...], actions: dict[str, int],
+                     next_infos: dict[str, dict]) -> np.ndarray:
+    """The macro-actions that ran this tick (``next_infos[a]["cur_mac"]``) as int64 [agents];
+    ValueError where ``actions`` (what ``record`` was handed) differ from them (a loop that
+    passes the ignored actions of running agents would corrupt what is stored)."""
+    ran = np.array([int(next_infos[a]["cur_mac"]) for a in agents], np.int64)
+    sent = np.array([int(actions[a]) for a in agents], np.int64)
+    if not np.array_equal(ran, sent):
+        raise ValueError(f"record(actions={dict(zip(agents, sent.tolist()))}) must be what "
+                         f"ran this tick, next_infos cur_mac={dict(zip(agents, ran.tolist()))}")
+    return ran
 
 
 def _first(v: Any) -> Any:
